@@ -117,3 +117,33 @@ def test_adds_to_existing_forces():
                   np.array([K]), 0.0, force, tension)
     assert tension[0] == pytest.approx(K * 0.01)
     np.testing.assert_allclose(force, [[1 + K * 0.01, 1, 1], [1 - K * 0.01, 1, 1]], rtol=1e-12)
+
+
+def test_parallel_thread_forces_match_serial():
+    """Issue 5: the race-free parallel thread forces (per thread, then a per-node gather) are
+    the serial kernel's to rounding, on a randomly crumpled 41 x 41 net (3 284 threads, past
+    the parallel threshold) with random velocities: forces, tensions and dissipated power."""
+    import dataclasses
+
+    import tethernet
+    from tethernet.model.system import PARALLEL_THREADS_MIN, assemble
+    from tethernet.runner import evaluate_rhs
+
+    model = assemble(tethernet.load_scenario("capture-large-41", {"debris": [],
+                                                                   "contact.self_contact": False}))
+    assert model.net.thread_count >= PARALLEL_THREADS_MIN and model.system.parallel_threads
+    serial = dataclasses.replace(model, system=model.system._replace(parallel_threads=0))
+    rng = np.random.default_rng(11)
+    n = model.node_count
+    y = model.y0.copy()
+    y[: 3 * n] = (model.net.deployed_position * (1.0 + 2e-3 * rng.random((n, 1)))
+                  + 1e-3 * rng.normal(size=(n, 3))).ravel()
+    y[3 * n: 6 * n] = rng.normal(size=3 * n)
+    a = evaluate_rhs(model, 0.0, y)
+    b = evaluate_rhs(serial, 0.0, y)
+    acc_a, acc_b = a[3 * n: 6 * n], b[3 * n: 6 * n]
+    assert np.count_nonzero(acc_b) > n
+    np.testing.assert_allclose(acc_a, acc_b, rtol=0, atol=1e-12 * np.abs(acc_b).max())
+    e = len(y) - 4
+    assert a[e] == pytest.approx(b[e], rel=1e-12)
+    np.testing.assert_array_equal(a[: 3 * n], b[: 3 * n])

@@ -41,10 +41,15 @@ def new_stepper(model: Model) -> dopri.Stepper:
     n = len(model.y0)
     settings = np.array([s.rtol, s.max_step, s.min_step, s.max_displacement_fraction,
                          dopri.NORM_MAX if s.norm == "max" else dopri.NORM_RMS])
+    # the damping sub-flow's scratch (method dopri5-rkc), empty for the others
+    nodes = model.node_count if model.system.damping_split else 0
+    threads = model.net.thread_count if model.system.damping_split else 0
     return dopri.Stepper(np.zeros((7, n)), np.zeros(n), np.zeros(n), np.zeros(n),
                          model.atol.copy(),
-                         settings, np.array([0.0, 0.0, 0.0]), np.zeros(5, np.int64),
-                         np.full(4, np.nan))
+                         settings, np.zeros(3), np.zeros(6, np.int64),
+                         np.full(4, np.nan), np.zeros(n if nodes else 0),
+                         np.zeros((5, nodes, 3)), np.zeros((threads, 2), np.int64),
+                         np.zeros((threads, 5)), np.zeros(nodes), np.zeros(threads))
 
 
 def new_samples(model: Model, rows: int) -> dopri.Samples:
@@ -208,6 +213,7 @@ def summary_attrs(model: Model, st, mem, wall: float) -> dict[str, Any]:
             "steps_rejected": int(st.counters[dopri.REJECTED]),
             "rhs_evaluations": int(st.counters[dopri.RHS_EVALUATIONS]),
             "onset_retries": int(st.counters[dopri.ONSET_RETRIES]),
+            "damping_evaluations": int(st.counters[dopri.DAMPING_EVALUATIONS]),
             "event_first_contact": float(mem.events[0]), "event_closure": float(mem.events[1]),
             "event_reopen": float(mem.events[2]),
             "max_simultaneous_contacts": int(mem.stats[1]), "contact_count": int(mem.stats[0])}

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 from . import kernel
-
+from .damping import damping_substep
 from .geometry import FACE_BOTTOM, FACE_GROUND, FACE_TOP, debris_contact
 from .memory import OK, PAIR_OVERFLOW, active_contact_count, refresh_candidates, update_memory
 from .rhs import rhs, rhs_inline
@@ -71,6 +71,7 @@ REJECTED = 1
 RHS_EVALUATIONS = 2
 ONSET_RETRIES = 3
 SAMPLE_EVALUATIONS = 4
+DAMPING_EVALUATIONS = 5   # evaluations of the threads' damping alone (method dopri5-rkc)
 
 
 class Stepper(NamedTuple):
@@ -81,8 +82,15 @@ class Stepper(NamedTuple):
     atol: np.ndarray       # (n,) per-component absolute tolerance
     settings: np.ndarray   # (5,) rtol, max_step, min_step, max_displacement_fraction, norm
     clock: np.ndarray      # (3,) t, h, previous t
-    counters: np.ndarray   # (5,) int64, see ACCEPTED.. above
+    counters: np.ndarray   # (6,) int64, see ACCEPTED.. above
     fail: np.ndarray       # (4,) time, node (0-based) or count, other, value
+    # the damping sub-flow of dopri5-rkc (damping.damping_substep); empty otherwise
+    base: np.ndarray       # (n,) the state after the first damping half-step
+    damp_buf: np.ndarray   # (5, N, 3)
+    damp_taut: np.ndarray  # (P, 2) int
+    damp_geometry: np.ndarray  # (P, 5)
+    damp_rate: np.ndarray  # (N,)
+    damp_stretch: np.ndarray  # (P,) every thread's stretch at the start of the step
 
 
 class Samples(NamedTuple):
@@ -242,6 +250,16 @@ def _largest_error_node(err, y, y_new, atol, rtol, n):
 
 
 @kernel
+def _damping(tail, head, y, sys, st, ref_stretch, out_stretch):
+    """The damping sub-flow ``D(tail + head)`` on ``y`` (method dopri5-rkc, see
+    ``damping.prepare``), counting its evaluations."""
+    n = sys.node_count
+    st.counters[DAMPING_EVALUATIONS] += damping_substep(
+        tail, head, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp_taut, st.damp_geometry,
+        st.damp_rate, st.damp_buf, ref_stretch, out_stretch)
+
+
+@kernel
 def integrate_to(target, y, sys, mem, work, st, smp):
     """Take accepted steps until ``t == target``; returns a status code."""
     n_state = y.shape[0]
@@ -252,6 +270,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
     disp_fraction = st.settings[3]
     norm = int(st.settings[4])
     contacts_possible = sys.debris_type.shape[0] > 0 or sys.self_contact
+    split = sys.damping_split != 0
     k = st.k
     y_new = st.y_new
     y_tmp = st.y_tmp
@@ -271,11 +290,20 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             h = target - t
             landing = True
         t_new = target if landing else t + h
+        base = y
+        if split:
+            # Strang splitting: the damping's first half-step, then the explicit step from it
+            base = st.base
+            for c in range(n_state):
+                base[c] = y[c]
+            _damping(0.0, 0.5 * h, base, sys, st, st.damp_stretch, st.damp_stretch)
+            rhs_inline(t, base, k[0], sys, mem, work)
+            st.counters[RHS_EVALUATIONS] += 1
         # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B)
         for s in range(1, 7):
             stage_y = y_new if s == 6 else y_tmp
             for c in range(n_state):
-                stage_y[c] = y[c]
+                stage_y[c] = base[c]
             for q in range(s):  # component loop innermost, so it vectorises
                 a = h * A[s, q]
                 if a != 0.0:
@@ -290,11 +318,11 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             if a != 0.0:
                 for c in range(n_state):
                     err[c] += a * k[q, c]
-        e = error_norm(err, y, y_new, st.atol, rtol, norm)
+        e = error_norm(err, base, y_new, st.atol, rtol, norm)
         if e <= 1.0:
             if work.scalars[SCALAR_NEW_RATIO] > sys.onset_tolerance and \
                     retries < MAX_ONSET_RETRIES:
-                theta = locate_onset(y, k, h, sys, work)
+                theta = locate_onset(base, k, h, sys, work)
                 if 0.0 < theta < 1.0 and theta * h > min_step:
                     st.clock[1] = theta * h
                     retries += 1
@@ -302,6 +330,10 @@ def integrate_to(target, y, sys, mem, work, st, smp):
                     continue
             st.clock[2] = t
             st.clock[0] = t_new
+            if split:
+                # the damping's second half-step (two half-steps damp the stiff modes more
+                # than one sub-step over both would, which the explicit step needs)
+                _damping(0.5 * h, 0.0, y_new, sys, st, st.damp_stretch, st.damp_stretch)
             for c in range(n_state):
                 y[c] = y_new[c]
                 k[0, c] = k[6, c]

@@ -14,7 +14,7 @@ from .laws import (BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, LINEAR, bristle_for
 from .state import (INT_NEW_A, INT_NEW_B, INT_NEW_KIND, INT_PAIR_COUNT, INT_TUNNEL_NODE,
                     INT_TUNNEL_OTHER, SCALAR_CONTACT_ENERGY, SCALAR_NEW_RATIO,
                     SCALAR_TUNNEL_DEPTH, SCALAR_TUNNEL_RATIO)
-from .threads import thread_forces
+from .threads import thread_forces, thread_forces_parallel
 
 
 @kernel(inline="always")
@@ -284,8 +284,16 @@ def rhs(t, y, dydt, sys, mem, work):
     work.scalars[SCALAR_TUNNEL_RATIO] = 0.0
     work.scalars[SCALAR_CONTACT_ENERGY] = 0.0
     work.ints[INT_PAIR_COUNT] = 0
-    p_thread = thread_forces(pos, vel, sys.thread_i, sys.thread_j, sys.thread_rest_length,
-                             sys.thread_stiffness, sys.beta, force, work.tension)
+    # with dopri5-rkc the threads' damping is a separate sub-flow (damping.py)
+    beta = 0.0 if sys.damping_split else sys.beta
+    if sys.parallel_threads:
+        p_thread = thread_forces_parallel(
+            pos, vel, sys.thread_i, sys.thread_j, sys.thread_rest_length, sys.thread_stiffness,
+            beta, sys.node_thread_start, sys.node_thread, sys.node_thread_sign,
+            work.thread_vector, work.thread_power, force, work.tension)
+    else:
+        p_thread = thread_forces(pos, vel, sys.thread_i, sys.thread_j, sys.thread_rest_length,
+                                 sys.thread_stiffness, beta, force, work.tension)
     p_ext = external_forces(t, n, vel, sys, force)
     bristle_at = 6 * n
     energy_at = bristle_at + 3 * n * sys.slots_per_node

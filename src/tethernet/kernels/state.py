@@ -31,6 +31,11 @@ class System(NamedTuple):
     thread_rest_length: np.ndarray   # (P,) m
     thread_stiffness: np.ndarray     # (P,) N/m
     beta: float                      # s
+    damping_split: int               # 1: the damping is a sub-flow of the stepper (dopri5-rkc)
+    parallel_threads: int            # 1: thread forces on all cores (threads.py)
+    node_thread_start: np.ndarray    # (N + 1,) int: CSR of each node's threads
+    node_thread: np.ndarray          # (2 P,) int
+    node_thread_sign: np.ndarray     # (2 P,) +1 where the node is the thread's i, -1 its j
     gravity: np.ndarray              # (3,) m/s^2
     force_node: np.ndarray           # (M,) int
     force_value: np.ndarray          # (M, 3) N
@@ -136,6 +141,8 @@ class Work(NamedTuple):
     merge_new_key: np.ndarray        # (C,) int
     merge_seen: np.ndarray           # (C,) bool
     merge_float: np.ndarray          # (C, 6) scratch
+    thread_vector: np.ndarray        # (P, 3) T e per thread (parallel thread forces)
+    thread_power: np.ndarray         # (P,)
 
 
 # Work.scalars
@@ -197,4 +204,4 @@ def new_work(node_count: int, thread_count: int, slots_per_node: int,
         np.zeros(pair_capacity), np.zeros(8), np.zeros(8, np.int64),
         np.zeros(pair_capacity, np.int64), np.zeros(pair_capacity, np.int64),
         np.zeros(pair_capacity, np.int64), np.zeros(pair_capacity, np.bool_),
-        np.zeros((pair_capacity, 6)))
+        np.zeros((pair_capacity, 6)), np.zeros((thread_count, 3)), np.zeros(thread_count))

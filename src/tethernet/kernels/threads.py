@@ -2,51 +2,94 @@
 
 import math
 
+from numba import prange
+
 from . import kernel
+
+
+@kernel(inline="always")
+def thread_law(pos, vel, i, j, rest_length, k, beta):
+    """One thread of Eq. 3: ``(T, ex, ey, ez, power)``.
+
+    ``T_p = k_p (l_p - l_p0) + beta k_p v_rp`` along ``e_p = (r_j - r_i) / l_p``, zero when
+    ``l_p <= l_p0`` or ``T_p <= 0``. ``power`` is the power it dissipates (W): ``beta k v_r^2``
+    in tension, and ``-k (l - l0) v_r >= 0`` for a thread stretched but slack because
+    ``T <= 0`` (its elastic energy is released without doing work on the nodes).
+    """
+    dx = pos[j, 0] - pos[i, 0]
+    dy = pos[j, 1] - pos[i, 1]
+    dz = pos[j, 2] - pos[i, 2]
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    stretch = length - rest_length
+    if stretch <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    ex = dx / length
+    ey = dy / length
+    ez = dz / length
+    vr = ((vel[j, 0] - vel[i, 0]) * ex + (vel[j, 1] - vel[i, 1]) * ey
+          + (vel[j, 2] - vel[i, 2]) * ez)
+    t = k * (stretch + beta * vr)
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, -k * stretch * vr
+    return t, ex, ey, ez, beta * k * vr * vr
 
 
 @kernel
 def thread_forces(pos, vel, thread_i, thread_j, rest_length, stiffness, beta, force, tension):
-    """Add the thread forces to ``force`` (N, 3) and write each thread's tension (N).
-
-    ``T_p = k_p (l_p - l_p0) + beta k_p v_rp`` acts as ``+T e_p`` on node i and ``-T e_p`` on
-    node j, and is zero when ``l_p <= l_p0`` or ``T_p <= 0`` (Eq. 3).
-
-    Returns the power dissipated by the threads (W): ``beta k v_r^2`` for a thread in tension,
-    and ``-k (l - l0) v_r >= 0`` for one stretched but slack because ``T <= 0`` (its elastic
-    energy is released without doing work on the nodes).
-    """
+    """Add the thread forces (:func:`thread_law`) to ``force`` (N, 3), ``+T e_p`` on node i
+    and ``-T e_p`` on node j, and write each thread's tension (P); return the power the
+    threads dissipate (W)."""
     power = 0.0
     for p in range(thread_i.shape[0]):
         i = thread_i[p]
         j = thread_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        dy = pos[j, 1] - pos[i, 1]
-        dz = pos[j, 2] - pos[i, 2]
-        length = math.sqrt(dx * dx + dy * dy + dz * dz)
-        stretch = length - rest_length[p]
-        if stretch <= 0.0:
-            tension[p] = 0.0
-            continue
-        ex = dx / length
-        ey = dy / length
-        ez = dz / length
-        vr = ((vel[j, 0] - vel[i, 0]) * ex + (vel[j, 1] - vel[i, 1]) * ey
-              + (vel[j, 2] - vel[i, 2]) * ez)
-        k = stiffness[p]
-        t = k * (stretch + beta * vr)
-        if t <= 0.0:
-            tension[p] = 0.0
-            power -= k * stretch * vr
-            continue
+        t, ex, ey, ez, w = thread_law(pos, vel, i, j, rest_length[p], stiffness[p], beta)
         tension[p] = t
-        power += beta * k * vr * vr
+        power += w
+        if t == 0.0:
+            continue
         force[i, 0] += t * ex
         force[i, 1] += t * ey
         force[i, 2] += t * ez
         force[j, 0] -= t * ex
         force[j, 1] -= t * ey
         force[j, 2] -= t * ez
+    return power
+
+
+@kernel(parallel=True)
+def thread_forces_parallel(pos, vel, thread_i, thread_j, rest_length, stiffness, beta,
+                           node_thread_start, node_thread, node_thread_sign, thread_vector,
+                           thread_power, force, tension):
+    """:func:`thread_forces` on all cores, race-free: each thread's ``T e`` into
+    ``thread_vector`` (P, 3) in parallel, then each node gathers its threads (the CSR lists
+    ``node_thread[node_thread_start[i]:node_thread_start[i + 1]]``, signs +1 where the node is
+    the thread's i, -1 where it is its j) in parallel. The same forces as the serial kernel
+    to rounding (the sums run in another order)."""
+    for p in prange(thread_i.shape[0]):
+        t, ex, ey, ez, w = thread_law(pos, vel, thread_i[p], thread_j[p], rest_length[p],
+                                      stiffness[p], beta)
+        tension[p] = t
+        thread_power[p] = w
+        thread_vector[p, 0] = t * ex
+        thread_vector[p, 1] = t * ey
+        thread_vector[p, 2] = t * ez
+    for i in prange(force.shape[0]):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        for a in range(node_thread_start[i], node_thread_start[i + 1]):
+            q = node_thread[a]
+            sign = node_thread_sign[a]
+            fx += sign * thread_vector[q, 0]
+            fy += sign * thread_vector[q, 1]
+            fz += sign * thread_vector[q, 2]
+        force[i, 0] += fx
+        force[i, 1] += fy
+        force[i, 2] += fz
+    power = 0.0
+    for p in range(thread_power.shape[0]):
+        power += thread_power[p]
     return power
 
 

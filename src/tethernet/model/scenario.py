@@ -140,7 +140,7 @@ class ContactConfig:
 class IntegratorConfig:
     """Time integration (SPEC 10)."""
 
-    method: Literal["dopri5", "scipy"] = "dopri5"
+    method: Literal["dopri5", "dopri5-rkc", "scipy"] = "dopri5"
     rtol: float = field(default=1e-6, metadata=POSITIVE)
     atol: float = field(default=1e-6, metadata=POSITIVE)
     norm: Literal["max", "rms"] = "max"

@@ -42,6 +42,25 @@ def _unit(v) -> np.ndarray:
     return a / np.linalg.norm(a)
 
 
+# thread forces on all cores from this many threads (measured: the 81 x 81 net's 12 964 threads
+# 1.4x faster on 2 cores; the paper's 60 threads would only pay the threads' start-up)
+PARALLEL_THREADS_MIN = 2000
+
+
+def node_threads(node_count: int, thread_i: np.ndarray, thread_j: np.ndarray) -> dict:
+    """Each node's threads as CSR lists, for the parallel gather of the thread forces:
+    ``node_thread_start`` (N + 1), ``node_thread`` (2 P) and ``node_thread_sign`` (+1 where
+    the node is the thread's i, -1 where it is its j)."""
+    p = len(thread_i)
+    node = np.concatenate([thread_i, thread_j])
+    order = np.argsort(node, kind="stable")
+    start = np.zeros(node_count + 1, np.int64)
+    np.add.at(start, node + 1, 1)
+    return {"node_thread_start": np.cumsum(start),
+            "node_thread": np.concatenate([np.arange(p), np.arange(p)])[order].astype(np.int64),
+            "node_thread_sign": np.concatenate([np.ones(p), -np.ones(p)])[order]}
+
+
 def output_times(s: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stop times (samples and force-law breakpoints), which of them are samples and which
     are breakpoints."""
@@ -139,6 +158,9 @@ def assemble(s: Scenario, net: Net | None = None,
         thread_i=net.thread_i.copy(), thread_j=net.thread_j.copy(),
         thread_rest_length=net.thread_rest_length.copy(),
         thread_stiffness=net.thread_stiffness.copy(), beta=float(beta),
+        damping_split=int(s.integrator.method == "dopri5-rkc"),
+        parallel_threads=int(len(net.thread_i) >= PARALLEL_THREADS_MIN),
+        **node_threads(n, net.thread_i, net.thread_j),
         gravity=np.asarray(s.environment.gravity, dtype=float),
         force_node=np.array([f.node - 1 for f in s.applied_forces], dtype=np.int64),
         force_value=np.array([f.force for f in s.applied_forces], dtype=float).reshape(m_forces, 3),
