@@ -40,6 +40,7 @@ CASES: dict[str, tuple[str, dict, bool]] = {
     "deployment": ("deployment", {}, True),
     "capture-hc": ("capture", {}, False),
     "capture-hc-nofriction": ("capture", {"contact.friction": "none"}, False),
+    "capture-hc-rkc": ("capture", {"integrator.method": "dopri5-rkc"}, False),
     **{f"capture-{m}": ("capture", {"contact.normal": m}, False) for m in CAPTURE_MODELS},
 }
 

@@ -1,12 +1,12 @@
 """Scaling of the cost with the net size: 6 x 6 (the paper's capture), 21 x 21, 41 x 41, 81 x 81.
 
 For each net it prints the cost of one right-hand-side evaluation (at the initial state and
-in contact), per node, and a short run from t = 0 that measures accepted and rejected steps per
-simulated second and the wall time per simulated second. The cost per evaluation should grow
-linearly with the number of nodes; the steps per simulated second tell whether one global
-adaptive step is the wall (it is: see the notes printed at the end).
+in contact), per node, and, for each integration method, a short run from t = 0 that measures
+accepted and rejected steps per simulated second, the wall time per simulated second and per
+attempted step. The cost per evaluation should grow linearly with the number of nodes; the
+steps per simulated second tell whether one global adaptive step is the wall.
 
-    python benchmarks/scaling.py [--sizes 6 21 41 81] [--span 0.05] [--json FILE]
+    python benchmarks/scaling.py [--sizes 6 21 41 81] [--span 0.05] [--methods ...] [--json F]
 """
 
 from __future__ import annotations
@@ -83,13 +83,15 @@ def main() -> None:
     p.add_argument("--sizes", type=int, nargs="+", default=[6, 21, 41, 81])
     p.add_argument("--span", type=float, default=0.05,
                    help="simulated seconds of the short run from t = 0 (default 0.05)")
+    p.add_argument("--methods", nargs="+", default=["dopri5", "dopri5-rkc"],
+                   choices=["dopri5", "dopri5-rkc"])
     p.add_argument("--json", help="also write the table to this file")
     args = p.parse_args()
     compile_kernels()
     rows = []
     print(f"{'net':>8} {'nodes':>6} {'us/eval':>9} {'ns/eval/node':>13} {'us/eval contact':>16}"
-          f" {'steps/s sim':>12} {'rejected/s':>11} {'wall s/s sim':>13}"
-          f" {'1/h_damping':>12}")
+          f" {'1/h_damping':>12} {'method':>11} {'steps/s sim':>12} {'rejected/s':>11}"
+          f" {'wall s/s sim':>13} {'ms/step':>8}")
     for ns in args.sizes:
         name = CASES[ns]
         s = tethernet.load_scenario(name)
@@ -97,28 +99,36 @@ def main() -> None:
         n = model.node_count
         free = rhs_cost(model, model.y0)
         touching = rhs_cost(model, contact_state(model))
-        with tempfile.TemporaryDirectory() as tmp:
-            r = tethernet.run(name, overrides={"duration": args.span, "output.interval":
-                                               args.span, "output.record": ["node_position"],
-                                               "output.windows": []}, out=tmp)
-            summ = r.summary
         row = {"nodes_per_side": ns, "nodes": n, "us_per_eval": free * 1e6,
                "ns_per_eval_per_node": free * 1e9 / n, "us_per_eval_in_contact": touching * 1e6,
-               "steps_per_sim_s": summ["steps_accepted"] / args.span,
-               "rejected_per_sim_s": summ["steps_rejected"] / args.span,
-               "wall_s_per_sim_s": summ["wall_time_s"] / args.span,
-               "damping_bound_steps_per_s": 1.0 / damping_step_bound(model)}
+               "damping_bound_steps_per_s": 1.0 / damping_step_bound(model), "methods": {}}
+        for method in args.methods:
+            with tempfile.TemporaryDirectory() as tmp:
+                r = tethernet.run(name, overrides={
+                    "duration": args.span, "output.interval": args.span,
+                    "output.record": ["node_position"], "output.windows": [],
+                    "integrator.method": method}, out=tmp)
+                summ = r.summary
+            attempts = summ["steps_accepted"] + summ["steps_rejected"]
+            m = {"steps_per_sim_s": summ["steps_accepted"] / args.span,
+                 "rejected_per_sim_s": summ["steps_rejected"] / args.span,
+                 "wall_s_per_sim_s": summ["wall_time_s"] / args.span,
+                 "ms_per_attempted_step": 1e3 * summ["wall_time_s"] / max(attempts, 1)}
+            row["methods"][method] = m
+            print(f"{ns:>5}^2 {n:>6} {row['us_per_eval']:>9.2f} "
+                  f"{row['ns_per_eval_per_node']:>13.1f} {row['us_per_eval_in_contact']:>16.2f}"
+                  f" {row['damping_bound_steps_per_s']:>12.0f} {method:>11}"
+                  f" {m['steps_per_sim_s']:>12.0f} {m['rejected_per_sim_s']:>11.0f}"
+                  f" {m['wall_s_per_sim_s']:>13.2f} {m['ms_per_attempted_step']:>8.3f}",
+                  flush=True)
         rows.append(row)
-        print(f"{ns:>5}^2 {n:>6} {row['us_per_eval']:>9.2f} {row['ns_per_eval_per_node']:>13.1f}"
-              f" {row['us_per_eval_in_contact']:>16.2f} {row['steps_per_sim_s']:>12.0f}"
-              f" {row['rejected_per_sim_s']:>11.0f} {row['wall_s_per_sim_s']:>13.2f}"
-              f" {row['damping_bound_steps_per_s']:>12.0f}",
-              flush=True)
-    print("\nThe cost per evaluation per node stays flat (linear scaling). The steps per "
-          "simulated second grow with the net: 1/h_damping is the stability bound of the "
+    print("\nThe cost per evaluation per node stays flat (linear scaling). With dopri5 the steps "
+          "per simulated second grow with the net: 1/h_damping is the stability bound of the "
           "threads' stiffness-proportional damping, -beta omega_max^2 (beta from the lowest "
-          "mode grows with the net, omega_max^2 with 1/mesh^2), which an explicit method "
-          "cannot step over once the threads are taut.")
+          "mode grows with the net, omega_max^2 with 1/mesh^2). dopri5-rkc takes the damping "
+          "out of the explicit step (kernels/damping.py); its steps are bounded by the threads' "
+          "elasticity (omega_max) and by contact, each step costs more (the damping's "
+          "Runge-Kutta-Chebyshev stages).")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=2)
