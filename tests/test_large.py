@@ -101,3 +101,12 @@ def test_large_scenarios_assemble():
     assert s.debris[0].height == 10.4
     b = tethernet.load_scenario("capture-large-broadside")
     assert b.debris[0].axis == [1.0, 0.0, 0.0]
+
+
+def test_large_net_beta_is_reproducible():
+    """The sparse eigensolver for big nets starts from a fixed vector: ``beta`` (and so every
+    run of a big net) is the same at every assembly, to the last bit (ARPACK's default random
+    start moved its last digits, and the snaps amplified that into different runs)."""
+    a = assemble(tethernet.load_scenario("capture-large-41")).system.beta
+    b = assemble(tethernet.load_scenario("capture-large-41")).system.beta
+    assert a == b

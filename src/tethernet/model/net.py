@@ -186,9 +186,12 @@ def lowest_natural_frequency(net: Net) -> float:
         # shift-invert just below zero: K + |sigma| M is SPD; |sigma| far below omega_1^2 keeps
         # the zero modes (1/|sigma|) well apart from the lowest elastic ones
         want = 2 * net.nodes_per_side + 16
+        # a fixed start vector: ARPACK's default is random, and the last digits of omega_1
+        # (so of beta) would change from run to run, and with them every snap after
+        start = np.random.default_rng(0).standard_normal(n)
         while True:
             w2 = scipy.sparse.linalg.eigsh(k, k=want, M=scipy.sparse.diags(m),
-                                           sigma=-1e-8 * scale, which="LM",
+                                           sigma=-1e-8 * scale, which="LM", v0=start,
                                            return_eigenvectors=False)
             w2 = np.sort(w2)
             if np.sum(w2 > 1e-9 * scale) >= 2 or want >= n - 1:
