@@ -6,7 +6,7 @@ accepted and rejected steps per simulated second, the wall time per simulated se
 attempted step. The cost per evaluation should grow linearly with the number of nodes; the
 steps per simulated second tell whether one global adaptive step is the wall.
 
-    python benchmarks/scaling.py [--sizes 6 21 41 81] [--span 0.05] [--methods ...] [--json F]
+    python benchmarks/scaling.py [--sizes 6 21 41 81] [--span 0.6] [--methods ...] [--json F]
 """
 
 from __future__ import annotations
@@ -81,8 +81,10 @@ def contact_state(model) -> np.ndarray:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[6, 21, 41, 81])
-    p.add_argument("--span", type=float, default=0.05,
-                   help="simulated seconds of the short run from t = 0 (default 0.05)")
+    p.add_argument("--span", type=float, default=0.6,
+                   help="simulated seconds of the short run from t = 0 (default 0.6: the "
+                        "corner threads snap at 0.36 s; dopri5 takes about 2.5 minutes of it "
+                        "on the 81 x 81 net)")
     p.add_argument("--methods", nargs="+", default=["dopri5", "dopri5-rkc"],
                    choices=["dopri5", "dopri5-rkc"])
     p.add_argument("--json", help="also write the table to this file")

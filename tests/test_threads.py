@@ -129,8 +129,8 @@ def test_parallel_thread_forces_match_serial():
     from tethernet.model.system import PARALLEL_THREADS_MIN, assemble
     from tethernet.runner import evaluate_rhs
 
-    model = assemble(tethernet.load_scenario("capture-large-41", {"debris": [],
-                                                                   "contact.self_contact": False}))
+    model = assemble(tethernet.load_scenario("capture-large-41", {
+        "debris": [], "contact.self_contact": False, "integrator.parallel": True}))
     assert model.net.thread_count >= PARALLEL_THREADS_MIN and model.system.parallel_threads
     serial = dataclasses.replace(model, system=model.system._replace(parallel_threads=0))
     rng = np.random.default_rng(11)

@@ -17,9 +17,14 @@ integrated by a damped second-order Runge-Kutta-Chebyshev method (Sommeijer, Sha
 Verwer 1998) whose stage count grows with ``sqrt(tau rho)``, ``rho`` the spectral radius of
 the damping; its large damping parameter ``RKC_DAMPING`` makes it damp the stiff modes by at
 least a factor of two per sub-step from four stages on (0.75 with two), as the exact flow does
-(by far more). ``D`` conserves
-linear and angular momentum (central pair forces at fixed positions) and only removes kinetic
-energy: that loss is the threads' dissipated energy, booked exactly.
+(by far more). ``D`` conserves linear and angular momentum (central pair forces at fixed
+positions) and only removes kinetic energy: that loss is the threads' dissipated energy,
+booked exactly. A thread that snaps taut inside a step is damped only after the snap
+(:func:`prepare`).
+
+What splitting cannot do (docs/notes.md): an overdamped thread's slow relaxation, a balance of
+its elastic and damping forces, comes out right only where ``h beta k / m`` is small, so the
+threads' tensions at snaps are not dopri5's.
 """
 
 import math

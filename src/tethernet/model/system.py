@@ -42,8 +42,9 @@ def _unit(v) -> np.ndarray:
     return a / np.linalg.norm(a)
 
 
-# thread forces on all cores from this many threads (measured: the 81 x 81 net's 12 964 threads
-# 1.4x faster on 2 cores; the paper's 60 threads would only pay the threads' start-up)
+# with integrator.parallel, thread forces on all cores from this many threads (measured: the
+# 81 x 81 net's 12 964 threads 1.4x faster on 2 idle cores; the paper's 60 threads would only
+# pay the threads' start-up)
 PARALLEL_THREADS_MIN = 2000
 
 
@@ -159,7 +160,8 @@ def assemble(s: Scenario, net: Net | None = None,
         thread_rest_length=net.thread_rest_length.copy(),
         thread_stiffness=net.thread_stiffness.copy(), beta=float(beta),
         damping_split=int(s.integrator.method == "dopri5-rkc"),
-        parallel_threads=int(len(net.thread_i) >= PARALLEL_THREADS_MIN),
+        parallel_threads=int(s.integrator.parallel
+                             and len(net.thread_i) >= PARALLEL_THREADS_MIN),
         **node_threads(n, net.thread_i, net.thread_j),
         gravity=np.asarray(s.environment.gravity, dtype=float),
         force_node=np.array([f.node - 1 for f in s.applied_forces], dtype=np.int64),
