@@ -121,18 +121,21 @@ def test_adds_to_existing_forces():
 
 def test_parallel_thread_forces_match_serial():
     """Issue 5: the race-free parallel thread forces (per thread, then a per-node gather) are
-    the serial kernel's to rounding, on a randomly crumpled 41 x 41 net (3 284 threads, past
-    the parallel threshold) with random velocities: forces, tensions and dissipated power."""
+    the serial kernel's to rounding, on a randomly crumpled 41 x 41 net (3 284 threads) with
+    random velocities: forces, tensions and dissipated power. The 81 x 81 net is past the
+    threshold with ``integrator.parallel``; the paper's net never is."""
     import dataclasses
 
     import tethernet
     from tethernet.model.system import PARALLEL_THREADS_MIN, assemble
     from tethernet.runner import evaluate_rhs
 
-    model = assemble(tethernet.load_scenario("capture-large-41", {
+    base = assemble(tethernet.load_scenario("capture-large-41", {
         "debris": [], "contact.self_contact": False, "integrator.parallel": True}))
-    assert model.net.thread_count >= PARALLEL_THREADS_MIN and model.system.parallel_threads
-    serial = dataclasses.replace(model, system=model.system._replace(parallel_threads=0))
+    model = dataclasses.replace(base, system=base.system._replace(parallel_threads=1))
+    serial = dataclasses.replace(base, system=base.system._replace(parallel_threads=0))
+    big = tethernet.load_scenario("capture-large", {"integrator.parallel": True})
+    assert big.net.nodes_per_side ** 2 * 2 > PARALLEL_THREADS_MIN > 60
     rng = np.random.default_rng(11)
     n = model.node_count
     y = model.y0.copy()

@@ -144,7 +144,7 @@ class IntegratorConfig:
     rtol: float = field(default=1e-6, metadata=POSITIVE)
     atol: float = field(default=1e-6, metadata=POSITIVE)
     norm: Literal["max", "rms"] = "max"
-    # thread forces on all cores (numba threads) for nets of 2000 threads or more; off by
+    # thread forces on all cores (numba threads) for nets of 8000 threads or more; off by
     # default: on a machine whose cores are busy with other work it runs ten times slower
     parallel: bool = False
     bristle_atol: float = field(default=1e-13, metadata=POSITIVE)  # m

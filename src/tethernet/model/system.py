@@ -42,10 +42,10 @@ def _unit(v) -> np.ndarray:
     return a / np.linalg.norm(a)
 
 
-# with integrator.parallel, thread forces on all cores from this many threads (measured: the
-# 81 x 81 net's 12 964 threads 1.4x faster on 2 idle cores; the paper's 60 threads would only
-# pay the threads' start-up)
-PARALLEL_THREADS_MIN = 2000
+# with integrator.parallel, thread forces on all cores from this many threads (measured on 2
+# idle cores, a whole right-hand side: 81 x 81 net, 12 964 threads, 165 -> 136 us; 41 x 41,
+# 3 284 threads, 39.8 -> 40.3 us; 21 x 21 slower)
+PARALLEL_THREADS_MIN = 8000
 
 
 def node_threads(node_count: int, thread_i: np.ndarray, thread_j: np.ndarray) -> dict:
