@@ -83,8 +83,8 @@ def main() -> None:
     p.add_argument("--sizes", type=int, nargs="+", default=[6, 21, 41, 81])
     p.add_argument("--span", type=float, default=0.6,
                    help="simulated seconds of the short run from t = 0 (default 0.6: the "
-                        "corner threads snap at 0.36 s; dopri5 takes about 2.5 minutes of it "
-                        "on the 81 x 81 net)")
+                        "corner threads snap at 0.36 s; dopri5 on the 81 x 81 net takes over "
+                        "15 minutes of it)")
     p.add_argument("--methods", nargs="+", default=["dopri5", "dopri5-rkc"],
                    choices=["dopri5", "dopri5-rkc"])
     p.add_argument("--json", help="also write the table to this file")
