@@ -53,7 +53,7 @@ def _substep(sys, y, tau):
     buf = np.zeros((5, n, 3))
     return damping.damping_substep(0.0, tau, y, energy_offset(n, sys.slots_per_node), sys,
                                    np.zeros((p, 2), np.int64), np.zeros((p, 5)), np.zeros(n), buf,
-                                   np.zeros(p), np.zeros(p))
+                                   np.zeros(p))
 
 
 @pytest.mark.parametrize("s", [2, 3, 7, 20, 60])

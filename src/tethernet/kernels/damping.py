@@ -30,11 +30,20 @@ threads' tensions at snaps are not dopri5's.
 import math
 
 from . import kernel
+from .threads import thread_geometry
 
 # the damping parameter epsilon of the Chebyshev polynomial: w0 = 1 + epsilon / s^2.
 # 4 gives |R| <= 0.46 on the stiff part of the stability interval (s >= 5), 0.45-0.46 s^2 long
 RKC_DAMPING = 4.0
 MAX_STAGES = 256
+
+
+@kernel(inline="always")
+def _chebyshev_step(x, t0, t1, d0, d1, e0, e1):
+    """``T_(j-1), T_j`` and their first and second derivatives at ``x`` from those of
+    ``T_(j-2), T_(j-1)``: ``T_j = 2 x T_(j-1) - T_(j-2)``, differentiated twice."""
+    return (t1, 2.0 * x * t1 - t0, d1, 2.0 * t1 + 2.0 * x * d1 - d0,
+            e1, 4.0 * d1 + 2.0 * x * e1 - e0)
 
 
 @kernel
@@ -46,12 +55,7 @@ def _chebyshev(s, x):
     if s == 0:
         return t0, d0, e0
     for _ in range(1, s):
-        t2 = 2.0 * x * t1 - t0
-        d2 = 2.0 * t1 + 2.0 * x * d1 - d0
-        e2 = 4.0 * d1 + 2.0 * x * e1 - e0
-        t0, t1 = t1, t2
-        d0, d1 = d1, d2
-        e0, e1 = e1, e2
+        t0, t1, d0, d1, e0, e1 = _chebyshev_step(x, t0, t1, d0, d1, e0, e1)
     return t1, d1, e1
 
 
@@ -76,16 +80,15 @@ def rkc_stages(z):
 
 @kernel
 def prepare(pos, tail, head, thread_i, thread_j, rest_length, stiffness, beta, node_mass, taut,
-            geometry, node_rate, ref_stretch, out_stretch):
+            geometry, node_rate, start_stretch):
     """Collect the stretched threads for ``D(tail + head)``: their nodes ``i, j`` into ``taut``
     (P, 2), unit vector ``e`` (i to j), damping ``beta k`` and clip ``k (l - l0)`` into
-    ``geometry`` (P, 5); every thread's stretch goes to ``out_stretch`` (which may be
-    ``ref_stretch``).
+    ``geometry`` (P, 5); every thread's stretch replaces its ``start_stretch``.
 
     ``tail`` is the damping of the step that ended here (half of it: the stepper calls with
     ``tail = 0, head = h / 2`` before a step and ``tail = h / 2, head = 0`` after it).
     The damping force jumps from 0 to ``beta k v_r`` when a thread snaps taut: a thread slack
-    at the step's start (``ref_stretch`` ``s_0 <= 0``) and stretched now (``s_1 > 0``)
+    at the step's start (``start_stretch`` ``s_0 <= 0``) and stretched now (``s_1 > 0``)
     snapped at ``theta = s_0 / (s_0 - s_1)`` of it (linear in between), so its tail is
     ``2 (1 - theta) tail`` instead of ``tail``: its ``beta k`` is scaled by
     ``(2 (1 - theta) tail + head) / (tail + head)``. Without this the snap's damping impulse
@@ -101,13 +104,9 @@ def prepare(pos, tail, head, thread_i, thread_j, rest_length, stiffness, beta, n
     for p in range(thread_i.shape[0]):
         i = thread_i[p]
         j = thread_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        dy = pos[j, 1] - pos[i, 1]
-        dz = pos[j, 2] - pos[i, 2]
-        length = math.sqrt(dx * dx + dy * dy + dz * dz)
-        stretch = length - rest_length[p]
-        s0 = ref_stretch[p]
-        out_stretch[p] = stretch
+        dx, dy, dz, length, stretch = thread_geometry(pos, i, j, rest_length[p])
+        s0 = start_stretch[p]
+        start_stretch[p] = stretch
         if stretch <= 0.0:
             continue
         c = beta * stiffness[p]
@@ -163,12 +162,12 @@ def _kinetic(vel, node_mass):
 
 
 @kernel
-def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, buf, ref_stretch,
-                    out_stretch):
+def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, buf,
+                    start_stretch):
     """Advance the velocities in ``y`` by the damping sub-flow ``D(tau)``, ``tau = tail +
     head`` (module docstring), and add the kinetic energy it removes to the threads'
-    dissipated energy ``y[energy_at]``. ``tail``, ``head``, ``ref_stretch`` and
-    ``out_stretch``: see :func:`prepare`.
+    dissipated energy ``y[energy_at]``. ``tail``, ``head`` and ``start_stretch``: see
+    :func:`prepare`.
 
     Damped RKC2 (``s`` stages, ``b_0 = b_1 = b_2``, ``b_j = T_j''(w0) / T_j'(w0)^2``):
     ``Y_1 = Y_0 + mu~_1 tau F_0``,
@@ -185,7 +184,7 @@ def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, bu
     tau = tail + head
     count, rho = prepare(pos, tail, head, sys.thread_i, sys.thread_j, sys.thread_rest_length,
                          sys.thread_stiffness, sys.beta, sys.node_mass, taut, geometry,
-                         node_rate, ref_stretch, out_stretch)
+                         node_rate, start_stretch)
     if count == 0 or tau <= 0.0:
         return 0
     evaluations = 0
@@ -207,16 +206,12 @@ def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, bu
         damping_acceleration(y0, count, taut, geometry, node_rate, f0)
         evaluations += 1
         # b_j from T_j(w0), T_j'(w0), T_j''(w0), carried along the stages
+        _, d2, e2 = _chebyshev(2, w0)
+        b_jm2 = e2 / (d2 * d2)          # b_0 = b_2
+        b_jm1 = b_jm2                   # b_1 = b_2
         t_prev, t_cur = 1.0, w0          # T_0, T_1
         d_prev, d_cur = 0.0, 1.0         # T_0', T_1'
         e_prev, e_cur = 0.0, 0.0         # T_0'', T_1''
-        t2 = 2.0 * w0 * t_cur - t_prev
-        d2 = 2.0 * t_cur + 2.0 * w0 * d_cur - d_prev
-        e2 = 4.0 * d_cur + 2.0 * w0 * e_cur - e_prev
-        b2 = e2 / (d2 * d2)
-        b_jm2 = b2                      # b_0
-        b_jm1 = b2                      # b_1
-        t_jm1 = w0                      # T_1(w0)
         # Y_1 into buf[3]; Y_(j-1), Y_(j-2) alternate between buf[3] and buf[4]
         a = 3
         b = 4
@@ -226,18 +221,14 @@ def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, bu
                 buf[a, i, c] = y0[i, c] + mt * f0[i, c]
                 buf[b, i, c] = y0[i, c]
         for j in range(2, s + 1):
-            if j > 2:
-                t2 = 2.0 * w0 * t_cur - t_prev
-                d2 = 2.0 * t_cur + 2.0 * w0 * d_cur - d_prev
-                e2 = 4.0 * d_cur + 2.0 * w0 * e_cur - e_prev
-            t_prev, t_cur = t_cur, t2
-            d_prev, d_cur = d_cur, d2
-            e_prev, e_cur = e_cur, e2
+            # now t_prev = T_(j-1)(w0), t_cur = T_j(w0)
+            t_prev, t_cur, d_prev, d_cur, e_prev, e_cur = _chebyshev_step(
+                w0, t_prev, t_cur, d_prev, d_cur, e_prev, e_cur)
             b_j = e_cur / (d_cur * d_cur)
             mu = 2.0 * b_j * w0 / b_jm1
             nu = -b_j / b_jm2
             mut = 2.0 * b_j * w1 / b_jm1
-            gam = -(1.0 - b_jm1 * t_jm1) * mut
+            gam = -(1.0 - b_jm1 * t_prev) * mut
             damping_acceleration(buf[a], count, taut, geometry, node_rate, fj)
             evaluations += 1
             keep = 1.0 - mu - nu
@@ -247,7 +238,6 @@ def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, bu
                                     + h * (mut * fj[i, c] + gam * f0[i, c]))
             a, b = b, a
             b_jm2, b_jm1 = b_jm1, b_j
-            t_jm1 = t_cur
         for i in range(n):
             for c in range(3):
                 vel[i, c] = buf[a, i, c]

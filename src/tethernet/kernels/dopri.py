@@ -250,13 +250,13 @@ def _largest_error_node(err, y, y_new, atol, rtol, n):
 
 
 @kernel
-def _damping(tail, head, y, sys, st, ref_stretch, out_stretch):
+def _damping(tail, head, y, sys, st):
     """The damping sub-flow ``D(tail + head)`` on ``y`` (method dopri5-rkc, see
     ``damping.prepare``), counting its evaluations."""
     n = sys.node_count
     st.counters[DAMPING_EVALUATIONS] += damping_substep(
         tail, head, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp_taut, st.damp_geometry,
-        st.damp_rate, st.damp_buf, ref_stretch, out_stretch)
+        st.damp_rate, st.damp_buf, st.damp_stretch)
 
 
 @kernel
@@ -296,7 +296,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             base = st.base
             for c in range(n_state):
                 base[c] = y[c]
-            _damping(0.0, 0.5 * h, base, sys, st, st.damp_stretch, st.damp_stretch)
+            _damping(0.0, 0.5 * h, base, sys, st)
             rhs_inline(t, base, k[0], sys, mem, work)
             st.counters[RHS_EVALUATIONS] += 1
         # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B)
@@ -333,7 +333,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             if split:
                 # the damping's second half-step (two half-steps damp the stiff modes more
                 # than one sub-step over both would, which the explicit step needs)
-                _damping(0.5 * h, 0.0, y_new, sys, st, st.damp_stretch, st.damp_stretch)
+                _damping(0.5 * h, 0.0, y_new, sys, st)
             for c in range(n_state):
                 y[c] = y_new[c]
                 k[0, c] = k[6, c]

@@ -8,6 +8,16 @@ from . import kernel
 
 
 @kernel(inline="always")
+def thread_geometry(pos, i, j, rest_length):
+    """``(dx, dy, dz, l, l - l0)`` of the thread from node i to node j."""
+    dx = pos[j, 0] - pos[i, 0]
+    dy = pos[j, 1] - pos[i, 1]
+    dz = pos[j, 2] - pos[i, 2]
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    return dx, dy, dz, length, length - rest_length
+
+
+@kernel(inline="always")
 def thread_law(pos, vel, i, j, rest_length, k, beta):
     """One thread of Eq. 3: ``(T, ex, ey, ez, power)``.
 
@@ -16,11 +26,7 @@ def thread_law(pos, vel, i, j, rest_length, k, beta):
     in tension, and ``-k (l - l0) v_r >= 0`` for a thread stretched but slack because
     ``T <= 0`` (its elastic energy is released without doing work on the nodes).
     """
-    dx = pos[j, 0] - pos[i, 0]
-    dy = pos[j, 1] - pos[i, 1]
-    dz = pos[j, 2] - pos[i, 2]
-    length = math.sqrt(dx * dx + dy * dy + dz * dz)
-    stretch = length - rest_length
+    dx, dy, dz, length, stretch = thread_geometry(pos, i, j, rest_length)
     if stretch <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0
     ex = dx / length
@@ -98,12 +104,7 @@ def thread_elastic_energy(pos, thread_i, thread_j, rest_length, stiffness):
     """Elastic energy ``sum 1/2 k_p (l_p - l_p0)^2`` over stretched threads (J)."""
     e = 0.0
     for p in range(thread_i.shape[0]):
-        i = thread_i[p]
-        j = thread_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        dy = pos[j, 1] - pos[i, 1]
-        dz = pos[j, 2] - pos[i, 2]
-        stretch = math.sqrt(dx * dx + dy * dy + dz * dz) - rest_length[p]
+        stretch = thread_geometry(pos, thread_i[p], thread_j[p], rest_length[p])[4]
         if stretch > 0.0:
             e += 0.5 * stiffness[p] * stretch * stretch
     return e
