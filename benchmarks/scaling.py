@@ -2,9 +2,10 @@
 
 For each net it prints the cost of one right-hand-side evaluation (at the initial state and
 in contact), per node, and, for each integration method, a short run from t = 0 that measures
-accepted and rejected steps per simulated second, the wall time per simulated second and per
-attempted step. The cost per evaluation should grow linearly with the number of nodes; the
-steps per simulated second tell whether one global adaptive step is the wall.
+accepted and rejected steps and thread snaps (a thread going taut or slack) per simulated
+second, the wall time per simulated second and per attempted step. The cost per evaluation
+should grow linearly with the number of nodes; the steps per simulated second tell whether
+one global adaptive step is the wall.
 
     python benchmarks/scaling.py [--sizes 6 21 41 81] [--span 0.6] [--methods ...] [--json F]
 """
@@ -93,7 +94,7 @@ def main() -> None:
     rows = []
     print(f"{'net':>8} {'nodes':>6} {'us/eval':>9} {'ns/eval/node':>13} {'us/eval contact':>16}"
           f" {'1/h_damping':>12} {'method':>11} {'steps/s sim':>12} {'rejected/s':>11}"
-          f" {'wall s/s sim':>13} {'ms/step':>8}")
+          f" {'snaps/s sim':>12} {'wall s/s sim':>13} {'ms/step':>8}")
     for ns in args.sizes:
         name = CASES[ns]
         s = tethernet.load_scenario(name)
@@ -114,6 +115,7 @@ def main() -> None:
             attempts = summ["steps_accepted"] + summ["steps_rejected"]
             m = {"steps_per_sim_s": summ["steps_accepted"] / args.span,
                  "rejected_per_sim_s": summ["steps_rejected"] / args.span,
+                 "snaps_per_sim_s": summ["thread_snaps"] / args.span,
                  "wall_s_per_sim_s": summ["wall_time_s"] / args.span,
                  "ms_per_attempted_step": 1e3 * summ["wall_time_s"] / max(attempts, 1)}
             row["methods"][method] = m
@@ -121,6 +123,7 @@ def main() -> None:
                   f"{row['ns_per_eval_per_node']:>13.1f} {row['us_per_eval_in_contact']:>16.2f}"
                   f" {row['damping_bound_steps_per_s']:>12.0f} {method:>11}"
                   f" {m['steps_per_sim_s']:>12.0f} {m['rejected_per_sim_s']:>11.0f}"
+                  f" {m['snaps_per_sim_s']:>12.0f}"
                   f" {m['wall_s_per_sim_s']:>13.2f} {m['ms_per_attempted_step']:>8.3f}",
                   flush=True)
         rows.append(row)
@@ -128,9 +131,11 @@ def main() -> None:
           "per simulated second grow with the net: 1/h_damping is the stability bound of the "
           "threads' stiffness-proportional damping, -beta omega_max^2 (beta from the lowest "
           "mode grows with the net, omega_max^2 with 1/mesh^2). dopri5-rkc takes the damping "
-          "out of the explicit step (kernels/damping.py); its steps are bounded by the threads' "
-          "elasticity (omega_max) and by contact, each step costs more (the damping's "
-          "Runge-Kutta-Chebyshev stages).")
+          "out of the explicit step (kernels/damping.py); each step costs more (the damping's "
+          "Runge-Kutta-Chebyshev stages), and its steps are then held by the threads' snaps: "
+          "a thread going taut or slack inside a step kinks its nodes' force (Eq. 3 is "
+          "tension-only), where the local error is O(h^2), and the snaps per simulated "
+          "second grow with the number of threads (docs/notes.md).")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=2)

@@ -150,3 +150,24 @@ def test_parallel_thread_forces_match_serial():
     e = len(y) - 4
     assert a[e] == pytest.approx(b[e], rel=1e-12)
     np.testing.assert_array_equal(a[: 3 * n], b[: 3 * n])
+
+
+def test_count_snaps_counts_changes_of_state_and_updates_it():
+    from tethernet.kernels.dopri import count_snaps
+
+    taut = np.array([1, 1, 0, 0], np.int8)
+    # thread 0 went slack, 1 stays taut, 2 stays slack, 3 snapped taut
+    assert count_snaps(np.array([0.0, 2.0, 0.0, 1.0]), taut) == 2
+    assert taut.tolist() == [0, 1, 0, 1]
+    assert count_snaps(np.array([0.0, 2.0, 0.0, 1.0]), taut) == 0
+
+
+def test_thread_snaps_parity_in_the_deployment(deployment_run):
+    """Every thread of the folded net starts slack, so the snaps counted over the run have the
+    parity of the number of threads taut at the end (each taut one snapped an odd number of
+    times, each slack one an even number)."""
+    s = deployment_run.summary
+    taut_at_end = int(np.count_nonzero(deployment_run.read("thread_tension", -1) > 0.0))
+    assert taut_at_end > 0
+    assert s["thread_snaps"] >= taut_at_end
+    assert s["thread_snaps"] % 2 == taut_at_end % 2

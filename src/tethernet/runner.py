@@ -46,8 +46,9 @@ def new_stepper(model: Model) -> dopri.Stepper:
     threads = model.net.thread_count if model.system.damping_split else 0
     return dopri.Stepper(np.zeros((7, n)), np.zeros(n), np.zeros(n), np.zeros(n),
                          model.atol.copy(),
-                         settings, np.zeros(3), np.zeros(6, np.int64),
-                         np.full(4, np.nan), np.zeros(n if nodes else 0),
+                         settings, np.zeros(3), np.zeros(7, np.int64),
+                         np.full(4, np.nan), np.zeros(model.net.thread_count, np.int8),
+                         np.zeros(n if nodes else 0),
                          np.zeros((5, nodes, 3)), np.zeros((threads, 2), np.int64),
                          np.zeros((threads, 5)), np.zeros(nodes), np.zeros(threads))
 
@@ -214,6 +215,7 @@ def summary_attrs(model: Model, st, mem, wall: float) -> dict[str, Any]:
             "rhs_evaluations": int(st.counters[dopri.RHS_EVALUATIONS]),
             "onset_retries": int(st.counters[dopri.ONSET_RETRIES]),
             "damping_evaluations": int(st.counters[dopri.DAMPING_EVALUATIONS]),
+            "thread_snaps": int(st.counters[dopri.THREAD_SNAPS]),
             "event_first_contact": float(mem.events[0]), "event_closure": float(mem.events[1]),
             "event_reopen": float(mem.events[2]),
             "max_simultaneous_contacts": int(mem.stats[1]), "contact_count": int(mem.stats[0])}

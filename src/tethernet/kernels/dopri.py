@@ -72,6 +72,7 @@ RHS_EVALUATIONS = 2
 ONSET_RETRIES = 3
 SAMPLE_EVALUATIONS = 4
 DAMPING_EVALUATIONS = 5   # evaluations of the threads' damping alone (method dopri5-rkc)
+THREAD_SNAPS = 6          # threads found taut after a step and slack before it, or the reverse
 
 
 class Stepper(NamedTuple):
@@ -82,8 +83,9 @@ class Stepper(NamedTuple):
     atol: np.ndarray       # (n,) per-component absolute tolerance
     settings: np.ndarray   # (5,) rtol, max_step, min_step, max_displacement_fraction, norm
     clock: np.ndarray      # (3,) t, h, previous t
-    counters: np.ndarray   # (6,) int64, see ACCEPTED.. above
+    counters: np.ndarray   # (7,) int64, see ACCEPTED.. above
     fail: np.ndarray       # (4,) time, node (0-based) or count, other, value
+    taut: np.ndarray       # (P,) int8: 1 where the thread was taut (T > 0) after the last step
     # the damping sub-flow of dopri5-rkc (damping.damping_substep); empty otherwise
     base: np.ndarray       # (n,) the state after the first damping half-step
     damp_buf: np.ndarray   # (5, N, 3)
@@ -260,6 +262,21 @@ def _damping(tail, head, y, sys, st):
 
 
 @kernel
+def count_snaps(tension, taut):
+    """The threads whose state (taut: ``T > 0``, or slack) differs from ``taut``, which is
+    updated. Each kinks the force on its nodes inside the step (Eq. 3 is tension-only), where
+    Runge-Kutta's local error is O(h^2) instead of O(h^5): the snaps of a large net's threads,
+    not its contacts, hold its deployment's steps (docs/notes.md)."""
+    snaps = 0
+    for p in range(tension.shape[0]):
+        now = 1 if tension[p] > 0.0 else 0
+        if now != taut[p]:
+            snaps += 1
+            taut[p] = now
+    return snaps
+
+
+@kernel
 def integrate_to(target, y, sys, mem, work, st, smp):
     """Take accepted steps until ``t == target``; returns a status code."""
     n_state = y.shape[0]
@@ -344,6 +361,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             if refresh:
                 rhs(t_new, y, k[0], sys, mem, work)
                 st.counters[RHS_EVALUATIONS] += 1
+            st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
             if smp.count[0] < smp.time.shape[0]:
                 _hold_thread_force_peak(y, sys, work, smp.node_thread_force_peak[smp.count[0]])
             factor = 10.0 if e == 0.0 else min(10.0, max(0.2, 0.9 * e ** -0.2))
@@ -506,6 +524,8 @@ def start(y, sys, mem, work, st):
         return PAIR_OVERFLOW
     rhs(t, y, st.k[0], sys, mem, work)
     st.counters[RHS_EVALUATIONS] += 1
+    for p in range(work.tension.shape[0]):
+        st.taut[p] = 1 if work.tension[p] > 0.0 else 0
     status, refresh = update_memory(t, t, y, sys, mem, work, st.fail)
     if refresh:
         rhs(t, y, st.k[0], sys, mem, work)
