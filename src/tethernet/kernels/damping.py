@@ -30,7 +30,7 @@ threads' tensions at snaps are not dopri5's.
 import math
 
 from . import kernel
-from .threads import thread_geometry
+from .threads import add_pair_force, thread_geometry
 
 # the damping parameter epsilon of the Chebyshev polynomial: w0 = 1 + epsilon / s^2.
 # 4 gives |R| <= 0.46 on the stiff part of the stability interval (s >= 5), 0.45-0.46 s^2 long
@@ -141,12 +141,7 @@ def damping_acceleration(vel, count, taut, geometry, inv_mass, out):
         vr = ((vel[j, 0] - vel[i, 0]) * ex + (vel[j, 1] - vel[i, 1]) * ey
               + (vel[j, 2] - vel[i, 2]) * ez)
         d = max(geometry[q, 3] * vr, -geometry[q, 4])
-        out[i, 0] += d * ex
-        out[i, 1] += d * ey
-        out[i, 2] += d * ez
-        out[j, 0] -= d * ex
-        out[j, 1] -= d * ey
-        out[j, 2] -= d * ez
+        add_pair_force(out, i, j, d * ex, d * ey, d * ez)
     for i in range(out.shape[0]):
         out[i, 0] *= inv_mass[i]
         out[i, 1] *= inv_mass[i]

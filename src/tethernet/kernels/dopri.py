@@ -524,8 +524,7 @@ def start(y, sys, mem, work, st):
         return PAIR_OVERFLOW
     rhs(t, y, st.k[0], sys, mem, work)
     st.counters[RHS_EVALUATIONS] += 1
-    for p in range(work.tension.shape[0]):
-        st.taut[p] = 1 if work.tension[p] > 0.0 else 0
+    count_snaps(work.tension, st.taut)  # sets the threads' state at t0; no snap yet
     status, refresh = update_memory(t, t, y, sys, mem, work, st.fail)
     if refresh:
         rhs(t, y, st.k[0], sys, mem, work)

@@ -14,7 +14,7 @@ from .laws import (BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, LINEAR, bristle_for
 from .state import (INT_NEW_A, INT_NEW_B, INT_NEW_KIND, INT_PAIR_COUNT, INT_TUNNEL_NODE,
                     INT_TUNNEL_OTHER, SCALAR_CONTACT_ENERGY, SCALAR_NEW_RATIO,
                     SCALAR_TUNNEL_DEPTH, SCALAR_TUNNEL_RATIO)
-from .threads import thread_forces, thread_forces_parallel
+from .threads import add_pair_force, thread_forces, thread_forces_parallel
 
 
 @kernel(inline="always")
@@ -262,12 +262,7 @@ def self_contact_forces(pos, vel, sys, mem, work):
         work.pair_fn[p] = fn
         work.scalars[SCALAR_CONTACT_ENERGY] += eel
         power += (fn - fel) * ddot
-        work.force[j, 0] += fn * nx
-        work.force[j, 1] += fn * ny
-        work.force[j, 2] += fn * nz
-        work.force[i, 0] -= fn * nx
-        work.force[i, 1] -= fn * ny
-        work.force[i, 2] -= fn * nz
+        add_pair_force(work.force, j, i, fn * nx, fn * ny, fn * nz)
     work.ints[INT_PAIR_COUNT] = count
     return power
 

@@ -18,6 +18,17 @@ def thread_geometry(pos, i, j, rest_length):
 
 
 @kernel(inline="always")
+def add_pair_force(force, i, j, fx, fy, fz):
+    """Newton's third law for a pair force: ``+f`` on node i, ``-f`` on node j."""
+    force[i, 0] += fx
+    force[i, 1] += fy
+    force[i, 2] += fz
+    force[j, 0] -= fx
+    force[j, 1] -= fy
+    force[j, 2] -= fz
+
+
+@kernel(inline="always")
 def thread_law(pos, vel, i, j, rest_length, k, beta):
     """One thread of Eq. 3: ``(T, ex, ey, ez, power)``.
 
@@ -54,12 +65,7 @@ def thread_forces(pos, vel, thread_i, thread_j, rest_length, stiffness, beta, fo
         power += w
         if t == 0.0:
             continue
-        force[i, 0] += t * ex
-        force[i, 1] += t * ey
-        force[i, 2] += t * ez
-        force[j, 0] -= t * ex
-        force[j, 1] -= t * ey
-        force[j, 2] -= t * ez
+        add_pair_force(force, i, j, t * ex, t * ey, t * ez)
     return power
 
 
