@@ -240,6 +240,72 @@ def test_drag_coulomb_bound(drag_result):
     assert drag_result["max_friction_ratio"] > 0.99  # it did reach the bound
 
 
+def _pressed_node(press_n: float, lift_speed: float = 0.0):
+    """The drag bench's node resting on the ground, pressed down by ``press_n`` (N) on top of
+    its weight, started at its rest depth and moving up at ``lift_speed``; returns the
+    compiled stepper's model, memory, work and stepper after ``start``."""
+    m, r, mat, is_net = benches._paper_body("inner-node")
+    data = {
+        "name": "pressed-node", "duration": 0.01, "net": {"beta": 0.0},
+        "environment": {"gravity": [0.0, 0.0, -G]},
+        "applied_forces": [{"node": 1, "force": [0.0, 0.0, -press_n]}],
+        "debris": [{"type": "ground", "center": [0.0, 0.0, 0.0], "axis": [0.0, 0.0, 1.0],
+                    "material": "aluminium"}],
+        "contact": {"normal": "hunt_crossley", "friction": "bristle", "self_contact": False},
+    }
+    bodies = benches.point_bodies([m], [r], [mat], [is_net])
+    kbar = assemble(load_scenario(data), net=bodies,
+                    state=(np.array([[0.0, 0.0, r]]), np.zeros((1, 3)))).system.slot_kbar[0, 0]
+    depth = ((press_n + m * G) / kbar) ** (1.0 / 1.5)  # Hertz rest depth under the load
+    model = assemble(load_scenario(data), net=bodies,
+                     state=(np.array([[0.0, 0.0, r - depth]]), np.array([[0.0, 0.0, lift_speed]])),
+                     allow_initial_contact=True)
+    mem = runner.new_memory(1, model.system.slots_per_node, runner.pair_capacity(1), 64,
+                            runner.candidate_capacity(1))
+    work = runner.new_work(1, 0, model.system.slots_per_node, runner.pair_capacity(1))
+    st = runner.new_stepper(model)
+    y = model.y0.copy()
+    assert runner.dopri.start(y, model.system, mem, work, st) == runner.dopri.DONE
+    return model, y, mem, work, st
+
+
+@pytest.mark.parametrize("press_n", [0.0, 50.0])
+def test_bristle_tolerance_follows_the_contact_load(press_n):
+    """SPEC 10: the bristle deflection's tolerance is on its own scale, ``bristle_rtol`` of
+    ``mu_s F_n / k_b`` (the deflection at which the contact slips), and at least
+    ``bristle_atol``: the bench's resting node keeps the floor (1e-13 m), a node pressed by
+    50 N gets 1e-4 * 0.19 * 50 N / 1.05e8 N/m ~ 9e-12 m."""
+    model, y, mem, work, st = _pressed_node(press_n)
+    smp = runner.new_samples(model, 2)
+    runner.dopri.integrate_to(2e-3, y, model.system, mem, work, st, smp)
+    n = model.node_count
+    bristle = slice(6 * n, 6 * n + 3)
+    fn = work.slot_fn[0]
+    assert mem.slot_active[0] == 1 and fn > 0.9 * (press_n + G * model.system.node_mass[0])
+    s = model.scenario.integrator
+    expected = max(s.bristle_atol, s.bristle_rtol * 0.19 * fn / 1.05e8)
+    assert np.all(st.atol[bristle] == expected)
+    if press_n > 0:
+        assert expected == pytest.approx(1e-4 * 0.19 * fn / 1.05e8, rel=1e-12)
+        assert expected > 50 * s.bristle_atol
+    else:
+        assert expected == s.bristle_atol
+    # every other component keeps its tolerance
+    assert np.all(st.atol[:6 * n] == s.atol)
+
+
+def test_bristle_tolerance_returns_to_the_floor_when_the_contact_ends():
+    """A pressed node that leaves the ground: its bristle's tolerance goes back to
+    ``bristle_atol`` with the contact."""
+    model, y, mem, work, st = _pressed_node(50.0, lift_speed=2.0)
+    n = model.node_count
+    assert st.atol[6 * n] > 50 * model.scenario.integrator.bristle_atol
+    smp = runner.new_samples(model, 2)
+    runner.dopri.integrate_to(5e-3, y, model.system, mem, work, st, smp)
+    assert mem.slot_active[0] == 0 and y[2] > model.system.node_radius[0]
+    assert np.all(st.atol[6 * n: 6 * n + 3] == model.scenario.integrator.bristle_atol)
+
+
 # -- tunnelling ----------------------------------------------------------------------------------
 
 def test_tunnelling_is_reported_and_keeps_results(tmp_path):

@@ -41,6 +41,8 @@ BAD_INPUTS = [
     pytest.param({"integrator": {"atol": -1e-6}}, "integrator.atol", "> 0", id="atol<0"),
     pytest.param({"integrator": {"bristle_atol": 0.0}}, "integrator.bristle_atol", "> 0",
                  id="bristle_atol=0"),
+    pytest.param({"integrator": {"bristle_rtol": -1e-4}}, "integrator.bristle_rtol", ">= 0",
+                 id="bristle_rtol<0"),
     pytest.param({"duration": 0.0}, "duration", "> 0", id="duration=0"),
     pytest.param({"duration": -1.0}, "duration", "> 0", id="duration<0"),
     pytest.param({"duration": math.nan}, "duration", "number", id="duration=nan"),

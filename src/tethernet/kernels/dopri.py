@@ -355,7 +355,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
                 y[c] = y_new[c]
                 k[0, c] = k[6, c]
             st.counters[ACCEPTED] += 1
-            status, refresh = update_memory(t_new, t, y, sys, mem, work, st.fail)
+            status, refresh = update_memory(t_new, t, y, sys, mem, work, st.fail, st.atol)
             if status != OK:
                 return status
             if refresh:
@@ -525,7 +525,7 @@ def start(y, sys, mem, work, st):
     rhs(t, y, st.k[0], sys, mem, work)
     st.counters[RHS_EVALUATIONS] += 1
     count_snaps(work.tension, st.taut)  # sets the threads' state at t0; no snap yet
-    status, refresh = update_memory(t, t, y, sys, mem, work, st.fail)
+    status, refresh = update_memory(t, t, y, sys, mem, work, st.fail, st.atol)
     if refresh:
         rhs(t, y, st.k[0], sys, mem, work)
         st.counters[RHS_EVALUATIONS] += 1

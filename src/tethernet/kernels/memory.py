@@ -61,8 +61,11 @@ def active_contact_count(sys, mem):
 
 
 @kernel
-def update_memory(t, t_prev, y, sys, mem, work, fail):
-    """Update the contact memory after the accepted step ``t_prev -> t``.
+def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
+    """Update the contact memory after the accepted step ``t_prev -> t``, and the absolute
+    tolerance ``atol`` of each contact's bristle deflection: ``bristle_rtol`` of its own scale
+    ``mu_s F_n / k_t`` (the deflection at which it slips), at least ``bristle_atol``, so that
+    the friction force is controlled to ``bristle_rtol mu_s F_n`` whatever the contact's load.
 
     Returns ``(status, refresh)``: a status code (``OK``, ``TUNNELLING``, ``PAIR_OVERFLOW``;
     ``fail`` then holds time, node, other node and depth) and whether ``y`` changed in a way
@@ -129,6 +132,10 @@ def update_memory(t, t_prev, y, sys, mem, work, fail):
                         y[b + 2] -= sn * nz
                     after = y[b] * y[b] + y[b + 1] * y[b + 1] + y[b + 2] * y[b + 2]
                     y[reset_at] += 0.5 * kt * (after - before)
+                    tol = max(sys.bristle_atol, sys.bristle_rtol * sys.slot_mu_s[i, d] * fn / kt)
+                    atol[b] = tol
+                    atol[b + 1] = tol
+                    atol[b + 2] = tol
                 elif mem.slot_active[k]:
                     ddot = work.slot_ddot[k]
                     v0 = mem.slot_v0[k]
@@ -146,6 +153,9 @@ def update_memory(t, t_prev, y, sys, mem, work, fail):
                     y[b] = 0.0
                     y[b + 1] = 0.0
                     y[b + 2] = 0.0
+                    atol[b] = sys.bristle_atol
+                    atol[b + 1] = sys.bristle_atol
+                    atol[b + 2] = sys.bristle_atol
     status = OK
     if sys.self_contact:
         found = work.ints[INT_PAIR_COUNT]

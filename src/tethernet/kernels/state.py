@@ -72,6 +72,8 @@ class System(NamedTuple):
     skin: float                      # candidates: pairs closer than (1 + skin) (R_i + R_j)
     step_displacement: float         # most a node moves in one step, in its radii
     onset_tolerance: float           # fraction of the node radius
+    bristle_atol: float              # m: the bristle deflection's tolerance, at least
+    bristle_rtol: float              # of mu_s F_n / k_t, a contact's own bristle scale
     tunnelling_is_error: int
     closure_debris: int              # debris index whose axis defines closure, or -1
     corner_mass: np.ndarray          # (4,) int node indices

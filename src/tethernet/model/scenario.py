@@ -147,7 +147,9 @@ class IntegratorConfig:
     # thread forces on all cores (numba threads) for nets of 8000 threads or more; off by
     # default: on a machine whose cores are busy with other work it runs ten times slower
     parallel: bool = False
+    # a contact's bristle deflection: tolerance bristle_rtol mu_s F_n / k_t, at least bristle_atol
     bristle_atol: float = field(default=1e-13, metadata=POSITIVE)  # m
+    bristle_rtol: float = field(default=1e-4, metadata=NON_NEGATIVE)
     energy_atol: float = field(default=1e-6, metadata=POSITIVE)  # J
     max_step: float = field(default=math.inf, metadata={**POSITIVE, "infinite": True})  # s
     max_displacement_fraction: float = field(default=0.5, metadata=POSITIVE)
