@@ -61,7 +61,16 @@ SENSITIVITY: tuple[Config, ...] = (
     Config("hc-rms-norm", "HC, friction, RMS norm",
            {"contact.normal": "hunt_crossley", "contact.friction": "bristle",
             "integrator.norm": "rms"}),
+    # atol changed by 1 %: what the capture's chaos alone does to the events and the cost
+    Config("hc-atol0.99", "HC, friction, atol 0.99e-6",
+           {"contact.normal": "hunt_crossley", "contact.friction": "bristle",
+            "integrator.atol": 0.99e-6}),
+    Config("hc-atol1.01", "HC, friction, atol 1.01e-6",
+           {"contact.normal": "hunt_crossley", "contact.friction": "bristle",
+            "integrator.atol": 1.01e-6}),
 )
+# the runs that differ from the reference only by 1 % in atol (cost scatter, report section 5)
+NUDGED = ("hc-atol0.99", "hc-atol1.01")
 
 COLUMNS = ("config", "label", "wall_time_s", "steps_accepted", "steps_rejected",
            "rhs_evaluations", "first_contact_s", "closure_s", "reopen_s",

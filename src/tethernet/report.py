@@ -760,13 +760,22 @@ def _render(c: dict[str, Any], elapsed: float) -> str:  # noqa: C901 - one long 
     er = (R(HC, "rhs_evaluations") / R(HC_NONE, "rhs_evaluations")
           if _isnum(R(HC, "rhs_evaluations")) and _isnum(R(HC_NONE, "rhs_evaluations"))
           else None)
+    # the capture is chaotic: its cost is one draw, as the runs with atol changed by 1 % show
+    nudged = [r["rhs_evaluations"] for r in (st.get("sensitivity_rows") or [])
+              if r["config"] in cmp.NUDGED and _isnum(r["rhs_evaluations"])]
+    if _isnum(R(HC, "rhs_evaluations")):
+        nudged.append(R(HC, "rhs_evaluations"))
+    scatter = max(nudged) / min(nudged) - 1.0 if len(nudged) > 1 else None
+    chaos = (f"; a 1 % change of atol alone moves HC's evaluations by {100 * scatter:.0f} % "
+             "(section 4), so one run's cost ratio is that uncertain"
+             if scatter is not None else "")
     T.append(["Cost: friction's factor (HC with / without)", "24-26 / 11 = 2.2-2.4 "
               "(\"doubles the computational cost\")",
               f"wall {f(wr, 3)}, right-hand-side evaluations {f(er, 3)}" if er else "-", "-",
               verdict(er >= 1.6 if er else None,
                       f"roughly reproduced ({er:.2f}x in evaluations; wall times are too noisy "
-                      "on a shared machine to say more)" if er else "",
-                      f"partly: friction costs {er:.2f}x here, not 2.2x" if er else "")])
+                      f"on a shared machine to say more{chaos})" if er else "",
+                      f"partly: friction costs {er:.2f}x here, not 2.2x{chaos}" if er else "")])
     lnw, hcw = R(LN, "wall_time_s"), R(HC, "wall_time_s")
     lne, hce = R(LN, "rhs_evaluations"), R(HC, "rhs_evaluations")
     slowest = max(model_rows, key=lambda r: r["rhs_evaluations"] or 0) if model_rows else None
@@ -774,11 +783,11 @@ def _render(c: dict[str, Any], elapsed: float) -> str:  # noqa: C901 - one long 
     T.append(["Cost: LN the slowest, about twice HC and LW", "55 vs 24-26 min",
               (f"LN / HC: wall {lnw / hcw:.2f}, right-hand-side evaluations {lne / hce:.2f}; "
                f"most evaluations: {slowest['label']}") if has_ln else "-", "-",
-              verdict(lne / hce > 1.6 if has_ln else None, "reproduced",
+              verdict(lne / hce > 1.6 if has_ln else None, f"reproduced{chaos}",
                       (f"**not reproduced**: LN costs {lne / hce:.2f}x HC here. The paper "
                        "reports \"numerical difficulties\" with the models whose damping "
                        "depends on the restitution, without describing them; none occurred "
-                       "here (every run completed). Open question") if has_ln else "")])
+                       f"here (every run completed). Open question{chaos}") if has_ln else "")])
     add(table(["quantity", "paper", "ours", "difference", "reproduced? / reason"], T))
     add("")
     not_rep = [r[0].split(": ", 1)[-1] for r in T if r[4].startswith("**not reproduced")]
@@ -1045,7 +1054,11 @@ def _render(c: dict[str, Any], elapsed: float) -> str:  # noqa: C901 - one long 
            "the paper found LN about twice as slow as HC and LW." if _isnum(ref_e) and
            len(cost_rows) > 1 else "")
         + " Wall times were measured with the runs sharing the machine (see the machine "
-          "line above); the evaluation counts do not depend on it.\n")
+          "line above); the evaluation counts do not depend on it"
+        + (f", but they are one draw each: after its impacts the capture is chaotic, and "
+           f"changing atol by 1 % moves HC's evaluations by {100 * scatter:.0f} % (section 4; "
+           "`benchmarks/run.py --perturb` measures the spread of any case)"
+           if scatter is not None else "") + ".\n")
     add(_img(figs, "fig10a.png", "Integration time per model, ours (s) and the paper's (min) "
              "(paper Fig. 10(a))"))
 
