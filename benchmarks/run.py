@@ -1,12 +1,14 @@
 """Benchmarks of the tethernet simulator.
 
-    python benchmarks/run.py [--only NAME ...] [--repeat N] [--json FILE]
+    python benchmarks/run.py [--only NAME ...] [--repeat N] [--perturb N] [--json FILE]
 
 Prints the machine, the kernel compile time (measured once, apart), then one row per case:
 stepper wall time (best of ``--repeat``), simulated time, accepted / rejected steps,
 right-hand-side evaluations, contacts, the speed-up over the baseline run in the same process
 (where a case has one) and, for the capture cases, the first contact, closure and re-opening
-times. See benchmarks/README.md.
+times. ``--perturb N`` adds the spread of steps and wall times over N reruns with ``atol``
+changed by 1-2 %: the captures are chaotic, and their cost scatters by about 20 %. See
+benchmarks/README.md.
 """
 
 from __future__ import annotations
@@ -94,6 +96,37 @@ def run_case(name: str, repeat: int) -> dict:
     return row
 
 
+def perturbation_factors(count: int) -> list[float]:
+    """``integrator.atol`` factors 0.99, 1.01, 0.98, 1.02, ... for ``--perturb``."""
+    return [1.0 + (-1) ** (k + 1) * 0.01 * (k // 2 + 1) for k in range(count)]
+
+
+def run_scatter(name: str, count: int) -> dict:
+    """The case again with ``atol`` changed by 1-2 %: a capture is chaotic after its impacts,
+    so its step count is a draw from a distribution, and one run says little about a change
+    of 10 %. Returns the nominal and perturbed runs' accepted steps and wall times."""
+    scenario, overrides, _ = CASES[name]
+    atol = load_scenario(scenario, overrides).integrator.atol
+    runs = []
+    for f in [1.0] + perturbation_factors(count):
+        with tempfile.TemporaryDirectory(prefix=f"tethernet-bench-{name}-") as tmp:
+            s = tethernet.run(scenario, overrides={**overrides, "integrator.atol": atol * f},
+                              out=tmp).summary
+        runs.append({"atol_factor": f, "steps_accepted": s["steps_accepted"],
+                     "steps_rejected": s["steps_rejected"], "wall_time_s": s["wall_time_s"]})
+    return {"case": name, "runs": runs}
+
+
+def print_scatter(rows: list[dict]) -> None:
+    print(f"\ncost scatter over atol x {{1, {', '.join(f'{f:g}' for f in perturbation_factors(len(rows[0]['runs']) - 1))}}}:")
+    print(f"{'case':<28} {'accepted min / median / max':>30} {'wall s min / median / max':>28}")
+    for r in rows:
+        acc = np.array([x["steps_accepted"] for x in r["runs"]])
+        wall = np.array([x["wall_time_s"] for x in r["runs"]])
+        print(f"{r['case']:<28} {acc.min():>9} / {int(np.median(acc)):>8} / {acc.max():>8} "
+              f"{wall.min():>9.3f} / {np.median(wall):>6.3f} / {wall.max():>6.3f}")
+
+
 def _fmt(v, spec="") -> str:
     if v is None:
         return "-"
@@ -130,10 +163,15 @@ def main(argv: list[str] | None = None) -> int:
                    help=f"cases to run (default all): {', '.join(CASES)}")
     p.add_argument("--repeat", type=int, default=1, metavar="N",
                    help="runs per case; the fastest is reported (default 1)")
+    p.add_argument("--perturb", type=int, default=0, metavar="N",
+                   help="also run each case N more times with atol changed by 1-2 %% and print "
+                        "the spread of steps and wall times (default 0)")
     p.add_argument("--json", metavar="FILE", help="also write the table as JSON")
     args = p.parse_args(argv)
     if args.repeat < 1:
         p.error("--repeat must be >= 1")
+    if args.perturb < 0:
+        p.error("--perturb must be >= 0")
     m = machine()
     print(f"machine: {m['cpu']}, {m['cores']} cores (numba threads {m['numba_threads']})")
     print(f"python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, numba {m['numba']}, "
@@ -150,10 +188,14 @@ def main(argv: list[str] | None = None) -> int:
     print("\nwall s: the run's wall time from its results file (stepper and sample writing, "
           "compilation excluded),\nbest of --repeat; speed-up: baseline wall / tethernet "
           "wall; max |dr|: largest final node-position\ndifference from the baseline, m.")
+    scatter = [run_scatter(name, args.perturb) for name in args.only or list(CASES)] \
+        if args.perturb else []
+    if scatter:
+        print_scatter(scatter)
     if args.json:
         Path(args.json).write_text(json.dumps({"machine": m, "compile_time_s": compile_s,
-                                               "repeat": args.repeat, "cases": rows},
-                                              indent=2))
+                                               "repeat": args.repeat, "cases": rows,
+                                               "scatter": scatter}, indent=2))
     return 0
 
 

@@ -1,0 +1,94 @@
+"""Where a run's steps go in simulated time: steps, rejections, thread snaps and contacts per
+interval.
+
+    python benchmarks/phases.py SCENARIO [--interval S] [--until S] [KEY=VALUE ...]
+
+Drives the compiled stepper interval by interval and prints, for each, the accepted and
+rejected steps and the thread snaps per simulated second, the contact onsets redone, the
+contacts begun so far and the wall time. ``KEY=VALUE`` are scenario overrides, the value read
+as JSON where it parses (``contact.friction='"none"'``, ``integrator.bristle_atol=1e-11``).
+It shows, for example, that the 21 x 21 capture spends most of its steps after the first
+contact, and that friction is what makes them (docs/notes.md, "Cost of large nets").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from tethernet import runner
+from tethernet.kernels import dopri
+from tethernet.model.scenario import load_scenario
+from tethernet.model.system import assemble
+
+
+def parse_overrides(pairs: list[str]) -> dict:
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep:
+            raise SystemExit(f"override {pair!r}: expected KEY=VALUE")
+        try:
+            out[key] = json.loads(value)
+        except ValueError:
+            out[key] = value
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("scenario")
+    p.add_argument("--interval", type=float, default=0.25, help="simulated s per row")
+    p.add_argument("--until", type=float, default=None, help="stop here (default: duration)")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    args = p.parse_intermixed_args(argv)
+    if args.interval <= 0:
+        p.error("--interval must be > 0")
+    model = assemble(load_scenario(args.scenario, parse_overrides(args.overrides)))
+    end = model.scenario.duration if args.until is None else min(args.until,
+                                                                  model.scenario.duration)
+    n = model.node_count
+    mem = runner.new_memory(n, model.system.slots_per_node, runner.pair_capacity(n),
+                            model.scenario.output.event_log_capacity,
+                            runner.candidate_capacity(n))
+    work = runner.new_work(n, model.net.thread_count, model.system.slots_per_node,
+                           runner.pair_capacity(n))
+    st = runner.new_stepper(model)
+    smp = runner.new_samples(model, 1)
+    y = model.y0.copy()
+    status = dopri.start(y, model.system, mem, work, st)
+    print(f"{args.scenario}: {n} nodes, {model.net.thread_count} threads, "
+          f"method {model.scenario.integrator.method}")
+    print(f"{'t (s)':>7} {'accepted/s':>11} {'rejected/s':>11} {'snaps/s':>9} "
+          f"{'onset redos':>11} {'contacts':>9} {'wall (s)':>9}")
+    t = 0.0
+    before = st.counters.copy()
+    contacts = 0
+    wall0 = time.perf_counter()
+    while status >= 0 and t < end - 1e-12:
+        t = min(end, t + args.interval)
+        while True:  # a full contact-event log returns early: count it, empty it, go on
+            status = dopri.integrate_to(t, y, model.system, mem, work, st, smp)
+            contacts += int(mem.log_count[0])  # contacts that ended
+            mem.log_count[0] = 0
+            if status != dopri.LOG_FULL:
+                break
+        d = st.counters - before
+        before = st.counters.copy()
+        dt = args.interval
+        print(f"{t:7.2f} {d[dopri.ACCEPTED] / dt:11.0f} {d[dopri.REJECTED] / dt:11.0f} "
+              f"{d[dopri.THREAD_SNAPS] / dt:9.0f} {d[dopri.ONSET_RETRIES]:11d} "
+              f"{contacts + int(dopri.active_contact_count(model.system, mem)):9d} "
+              f"{time.perf_counter() - wall0:9.1f}", flush=True)
+    if status < 0:
+        print(f"integration failed (status {status}) at t = {st.fail[0]:.6g} s")
+        return 1
+    c = st.counters
+    print(f"total: {c[dopri.ACCEPTED]} accepted, {c[dopri.REJECTED]} rejected, "
+          f"{c[dopri.RHS_EVALUATIONS]} right-hand sides, {c[dopri.THREAD_SNAPS]} snaps")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
