@@ -155,6 +155,21 @@ def test_deployment_tension_peaks(deployment_run):
     assert np.all(peak >= r.node_thread_force - 1e-9 * r.node_thread_force.max())
 
 
+def test_thread_force_peak_only_where_recorded(tmp_path):
+    """The peak-hold of the thread force (a pass over the threads per accepted step) runs only
+    where ``output.record`` asks for it; leaving it out changes nothing else of the run."""
+    base = {"duration": 0.5, "output.interval": 0.05}
+    every = runner.run("deployment", overrides=base, out=tmp_path / "all")
+    some = runner.run("deployment", overrides={**base, "output.record": ["node_position"]},
+                      out=tmp_path / "some")
+    assert "node_thread_force_peak" in every.sample_names
+    assert "node_thread_force_peak" not in some.sample_names
+    for key in ("steps_accepted", "steps_rejected", "rhs_evaluations"):
+        assert some.summary[key] == every.summary[key]
+    np.testing.assert_array_equal(some.node_position, every.node_position)
+    assert np.max(every.node_thread_force_peak) > 0
+
+
 @pytest.fixture(scope="module")
 def deployment_half_second():
     return assemble(load_scenario("deployment", {"duration": 0.5}))

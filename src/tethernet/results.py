@@ -49,6 +49,12 @@ SAMPLE_FIELDS: dict[str, tuple[str, str]] = {
 
 # written whatever output.record says: the summary and the energy balance need them
 ALWAYS_RECORDED = ("time", "energy", "momentum")
+
+
+def recorded(scenario, name: str) -> bool:
+    """Whether ``output.record`` of ``scenario`` asks for the sample dataset ``name``."""
+    record = scenario.output.record
+    return "all" in record or name in record or name in ALWAYS_RECORDED
 # node-debris contact samples, not written for a run without debris
 DEBRIS_CONTACT_FIELDS = ("contact_force", "friction_state", "friction_limit",
                          "tangential_velocity", "friction_force")
@@ -85,13 +91,12 @@ class ResultsWriter:
             ds = g.create_dataset(name, data=value)
             ds.attrs["units"] = units
         s = f.create_group("samples")
-        record = set(scenario.output.record)
         for name, (shape, dtype) in shapes.items():
             if 0 in shape:  # e.g. thread_tension of free bodies: nothing to record
                 continue
             if name in DEBRIS_CONTACT_FIELDS and not scenario.debris:
                 continue  # no debris: these would hold nothing
-            if "all" not in record and name not in record and name not in ALWAYS_RECORDED:
+            if not recorded(scenario, name):
                 continue
             # one HDF5 chunk per appended block, so no chunk is recompressed
             chunk_rows = max(1, chunk_rows_hint)

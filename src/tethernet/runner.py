@@ -17,7 +17,7 @@ from .kernels.rhs import rhs
 from .kernels.state import new_memory, new_work
 from .model.scenario import Scenario, load_scenario
 from .model.system import Model, assemble
-from .results import EVENT_DTYPE, Results, ResultsWriter, energy_total
+from .results import EVENT_DTYPE, Results, ResultsWriter, energy_total, recorded
 
 log = logging.getLogger(__name__)
 
@@ -56,9 +56,12 @@ def new_stepper(model: Model) -> dopri.Stepper:
 def new_samples(model: Model, rows: int) -> dopri.Samples:
     n = model.node_count
     p = model.net.thread_count
+    # the peak-hold of the thread force costs a pass over the threads per accepted step: it is
+    # kept (and its buffer has columns) only where output.record asks for it
+    peak = n if recorded(model.scenario, "node_thread_force_peak") else 0
     return dopri.Samples(
         np.zeros(1, np.int64), np.zeros(rows), np.zeros((rows, n, 3)), np.zeros((rows, n, 3)),
-        np.zeros((rows, p)), np.zeros((rows, n)), np.zeros((rows, n)), np.zeros((rows, n, 3)),
+        np.zeros((rows, p)), np.zeros((rows, n)), np.zeros((rows, peak)), np.zeros((rows, n, 3)),
         np.zeros((rows, n), np.int8), np.zeros((rows, n)), np.zeros((rows, n, 3)),
         np.zeros((rows, n, 3)), np.zeros((rows, 7)), np.zeros((rows, 3)),
         np.zeros((rows, 2), np.int64))

@@ -102,8 +102,8 @@ class Samples(NamedTuple):
     node_velocity: np.ndarray    # (K, N, 3) m/s
     thread_tension: np.ndarray   # (K, P) N
     node_thread_force: np.ndarray  # (K, N) N, magnitude of the resultant thread force
-    node_thread_force_peak: np.ndarray  # (K, N) N, its maximum over the accepted steps since
-    #                                     the previous sample (no snap is missed between samples)
+    node_thread_force_peak: np.ndarray  # (K, N or 0) N, its maximum over the accepted steps since
+    #   the previous sample (no snap is missed between samples); 0 columns where not recorded
     contact_force: np.ndarray    # (K, N, 3) N: normal, tangential 1, tangential 2
     friction_state: np.ndarray   # (K, N) int8: -1 no contact, 0 stick, 1 slip
     friction_limit: np.ndarray   # (K, N) N, mu F_n
@@ -400,6 +400,10 @@ def _thread_force_on_nodes(y, sys, work):
 
 @kernel
 def _hold_thread_force_peak(y, sys, work, peak_row):
+    """Raise ``peak_row`` (N) to the resultant thread force on each node now; nothing where
+    the peak is not recorded (an empty row)."""
+    if peak_row.shape[0] == 0:
+        return
     _thread_force_on_nodes(y, sys, work)
     for i in range(sys.node_count):
         f = math.sqrt(work.force[i, 0] ** 2 + work.force[i, 1] ** 2 + work.force[i, 2] ** 2)
@@ -482,6 +486,7 @@ def record_sample(t, y, sys, mem, work, st, smp):
     _thread_force_on_nodes(y, sys, work)
     for p in range(work.tension.shape[0]):
         smp.thread_tension[row, p] = work.tension[p]
+    peak = smp.node_thread_force_peak.shape[1] > 0
     kinetic = 0.0
     px = 0.0
     py = 0.0
@@ -490,8 +495,9 @@ def record_sample(t, y, sys, mem, work, st, smp):
         m = sys.node_mass[i]
         fx, fy, fz = work.force[i, 0], work.force[i, 1], work.force[i, 2]
         smp.node_thread_force[row, i] = math.sqrt(fx * fx + fy * fy + fz * fz)
-        smp.node_thread_force_peak[row, i] = max(smp.node_thread_force_peak[row, i],
-                                                 smp.node_thread_force[row, i])
+        if peak:
+            smp.node_thread_force_peak[row, i] = max(smp.node_thread_force_peak[row, i],
+                                                     smp.node_thread_force[row, i])
         kinetic += 0.5 * m * (vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
         px += m * vel[i, 0]
         py += m * vel[i, 1]
