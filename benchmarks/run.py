@@ -118,7 +118,8 @@ def run_scatter(name: str, count: int) -> dict:
 
 
 def print_scatter(rows: list[dict]) -> None:
-    print(f"\ncost scatter over atol x {{1, {', '.join(f'{f:g}' for f in perturbation_factors(len(rows[0]['runs']) - 1))}}}:")
+    factors = ", ".join(f"{f:g}" for f in perturbation_factors(len(rows[0]["runs"]) - 1))
+    print(f"\ncost scatter over atol x {{1, {factors}}}:")
     print(f"{'case':<28} {'accepted min / median / max':>30} {'wall s min / median / max':>28}")
     for r in rows:
         acc = np.array([x["steps_accepted"] for x in r["runs"]])

@@ -55,6 +55,8 @@ def recorded(scenario, name: str) -> bool:
     """Whether ``output.record`` of ``scenario`` asks for the sample dataset ``name``."""
     record = scenario.output.record
     return "all" in record or name in record or name in ALWAYS_RECORDED
+
+
 # node-debris contact samples, not written for a run without debris
 DEBRIS_CONTACT_FIELDS = ("contact_force", "friction_state", "friction_limit",
                          "tangential_velocity", "friction_force")
