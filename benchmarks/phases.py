@@ -49,11 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     end = model.scenario.duration if args.until is None else min(args.until,
                                                                   model.scenario.duration)
     n = model.node_count
-    mem = runner.new_memory(n, model.system.slots_per_node, runner.pair_capacity(n),
-                            model.scenario.output.event_log_capacity,
-                            runner.candidate_capacity(n))
-    work = runner.new_work(n, model.net.thread_count, model.system.slots_per_node,
-                           runner.pair_capacity(n))
+    mem, work = runner.new_memory_and_work(model)
     st = runner.new_stepper(model)
     smp = runner.new_samples(model, 1)
     y = model.y0.copy()

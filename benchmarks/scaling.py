@@ -23,9 +23,8 @@ from numba import njit
 import tethernet
 from tethernet.kernels.memory import refresh_candidates
 from tethernet.kernels.rhs import rhs
-from tethernet.kernels.state import new_memory, new_work
 from tethernet.model.system import assemble
-from tethernet.runner import candidate_capacity, compile_kernels, pair_capacity
+from tethernet.runner import compile_kernels, new_memory_and_work
 
 CASES = {6: "capture", 21: "capture-large-21", 41: "capture-large-41", 81: "capture-large"}
 
@@ -38,15 +37,13 @@ def _evaluate(t, y, dydt, sys, mem, work, reps):
 
 def rhs_cost(model, y) -> float:
     """Seconds per right-hand-side evaluation at state ``y`` (empty contact memory)."""
-    n = model.node_count
     sys = model.system
-    mem = new_memory(n, sys.slots_per_node, pair_capacity(n), 16, candidate_capacity(n))
-    work = new_work(n, model.net.thread_count, sys.slots_per_node, pair_capacity(n))
+    mem, work = new_memory_and_work(model, 16)
     if sys.self_contact:
         refresh_candidates(y, sys, mem, work, True)
     dydt = np.zeros_like(y)
     _evaluate(0.0, y, dydt, sys, mem, work, 2)
-    reps = max(20, int(2e5 / n))
+    reps = max(20, int(2e5 / model.node_count))
     t0 = time.perf_counter()
     _evaluate(0.0, y, dydt, sys, mem, work, reps)
     return (time.perf_counter() - t0) / reps

@@ -260,9 +260,7 @@ def _pressed_node(press_n: float, lift_speed: float = 0.0):
     model = assemble(load_scenario(data), net=bodies,
                      state=(np.array([[0.0, 0.0, r - depth]]), np.array([[0.0, 0.0, lift_speed]])),
                      allow_initial_contact=True)
-    mem = runner.new_memory(1, model.system.slots_per_node, runner.pair_capacity(1), 64,
-                            runner.candidate_capacity(1))
-    work = runner.new_work(1, 0, model.system.slots_per_node, runner.pair_capacity(1))
+    mem, work = runner.new_memory_and_work(model)
     st = runner.new_stepper(model)
     y = model.y0.copy()
     assert runner.dopri.start(y, model.system, mem, work, st) == runner.dopri.DONE

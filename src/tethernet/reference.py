@@ -36,7 +36,6 @@ from scipy.integrate import RK45
 from . import runner
 from .kernels import dopri
 from .kernels.rhs import rhs
-from .kernels.state import new_memory, new_work
 from .model.scenario import ScenarioError
 from .model.system import Model
 from .results import Results
@@ -56,10 +55,7 @@ def run_scipy(model: Model, path: str | Path, progress=None,
             "debris, contact.self_contact = false): contact memory needs the compiled "
             "stepper; use 'dopri5'")
     s = model.scenario
-    n = model.node_count
-    mem = new_memory(n, sys.slots_per_node, runner.pair_capacity(n), 16,
-                     runner.candidate_capacity(n))
-    work = new_work(n, model.net.thread_count, sys.slots_per_node, runner.pair_capacity(n))
+    mem, work = runner.new_memory_and_work(model, 16)
     st = runner.new_stepper(model)
     rows = runner.sample_rows(model)
     smp = runner.new_samples(model, rows)

@@ -36,6 +36,17 @@ def candidate_capacity(node_count: int) -> int:
     return 32 * node_count + 256
 
 
+def new_memory_and_work(model: Model, log_capacity: int | None = None):
+    """The contact memory and the right-hand side's scratch for ``model``; the contact-event
+    log holds ``log_capacity`` rows (default ``output.event_log_capacity``)."""
+    n = model.node_count
+    slots = model.system.slots_per_node
+    if log_capacity is None:
+        log_capacity = model.scenario.output.event_log_capacity
+    return (new_memory(n, slots, pair_capacity(n), log_capacity, candidate_capacity(n)),
+            new_work(n, model.net.thread_count, slots, pair_capacity(n)))
+
+
 def new_stepper(model: Model) -> dopri.Stepper:
     s = model.scenario.integrator
     n = len(model.y0)
@@ -177,11 +188,7 @@ def _failure_message(status: int, fail: np.ndarray, model: Model) -> str:
 
 def _drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float], None] | None):
     """Run the compiled stepper to the end, streaming samples and events to ``writer``."""
-    s = model.scenario
-    n = model.node_count
-    mem = new_memory(n, model.system.slots_per_node, pair_capacity(n), s.output.event_log_capacity,
-                     candidate_capacity(n))
-    work = new_work(n, model.net.thread_count, model.system.slots_per_node, pair_capacity(n))
+    mem, work = new_memory_and_work(model)
     st = new_stepper(model)
     smp = new_samples(model, sample_rows(model))
     y = model.y0.copy()
@@ -337,9 +344,7 @@ def final_attrs(model: Model, writer: ResultsWriter, st, mem, wall: float, faile
 
 def evaluate_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
     """``f(t, y)`` with empty contact memory (for tests and the scipy reference)."""
-    n = model.node_count
-    mem = new_memory(n, model.system.slots_per_node, pair_capacity(n), 16, candidate_capacity(n))
-    work = new_work(n, model.net.thread_count, model.system.slots_per_node, pair_capacity(n))
+    mem, work = new_memory_and_work(model, 16)
     dydt = np.zeros_like(y)
     if model.system.self_contact and not refresh_candidates(y, model.system, mem, work, True):
         raise IntegrationError(f"more than {len(mem.candidate_i)} self-contact candidate pairs")
