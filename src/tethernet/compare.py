@@ -50,27 +50,26 @@ CONFIGS: tuple[Config, ...] = (
 )
 REFERENCE = "hunt_crossley-bristle"
 
+
+def _rerun(name: str, label: str, integrator: dict[str, Any]) -> Config:
+    """The reference configuration (Hunt-Crossley with friction) with ``integrator`` settings
+    changed."""
+    reference = _model("hunt_crossley", "bristle", label).overrides
+    return Config(name, label, {**reference,
+                                **{f"integrator.{k}": v for k, v in integrator.items()}})
+
+
 # the reference configuration again, changing only how it is integrated
 SENSITIVITY: tuple[Config, ...] = (
-    Config("hc-rtol1e-7", "HC, friction, rtol 1e-7",
-           {"contact.normal": "hunt_crossley", "contact.friction": "bristle",
-            "integrator.rtol": 1e-7}),
-    Config("hc-rtol1e-8", "HC, friction, rtol 1e-8",
-           {"contact.normal": "hunt_crossley", "contact.friction": "bristle",
-            "integrator.rtol": 1e-8}),
-    Config("hc-rms-norm", "HC, friction, RMS norm",
-           {"contact.normal": "hunt_crossley", "contact.friction": "bristle",
-            "integrator.norm": "rms"}),
+    _rerun("hc-rtol1e-7", "HC, friction, rtol 1e-7", {"rtol": 1e-7}),
+    _rerun("hc-rtol1e-8", "HC, friction, rtol 1e-8", {"rtol": 1e-8}),
+    _rerun("hc-rms-norm", "HC, friction, RMS norm", {"norm": "rms"}),
     # atol changed by 1 %: what the capture's chaos alone does to the events and the cost
-    Config("hc-atol0.99", "HC, friction, atol 0.99e-6",
-           {"contact.normal": "hunt_crossley", "contact.friction": "bristle",
-            "integrator.atol": 0.99e-6}),
-    Config("hc-atol1.01", "HC, friction, atol 1.01e-6",
-           {"contact.normal": "hunt_crossley", "contact.friction": "bristle",
-            "integrator.atol": 1.01e-6}),
+    _rerun("hc-atol0.99", "HC, friction, atol 0.99e-6", {"atol": 0.99e-6}),
+    _rerun("hc-atol1.01", "HC, friction, atol 1.01e-6", {"atol": 1.01e-6}),
 )
-# the runs that differ from the reference only by 1 % in atol (cost scatter, report section 5)
-NUDGED = ("hc-atol0.99", "hc-atol1.01")
+# the reruns that differ from the reference only in atol (cost scatter, report section 5)
+NUDGED = tuple(c.name for c in SENSITIVITY if "integrator.atol" in c.overrides)
 
 COLUMNS = ("config", "label", "wall_time_s", "steps_accepted", "steps_rejected",
            "rhs_evaluations", "first_contact_s", "closure_s", "reopen_s",

@@ -760,11 +760,13 @@ def _render(c: dict[str, Any], elapsed: float) -> str:  # noqa: C901 - one long 
     er = (R(HC, "rhs_evaluations") / R(HC_NONE, "rhs_evaluations")
           if _isnum(R(HC, "rhs_evaluations")) and _isnum(R(HC_NONE, "rhs_evaluations"))
           else None)
+    lnw, hcw = R(LN, "wall_time_s"), R(HC, "wall_time_s")
+    lne, hce = R(LN, "rhs_evaluations"), R(HC, "rhs_evaluations")
     # the capture is chaotic: its cost is one draw, as the runs with atol changed by 1 % show
     nudged = [r["rhs_evaluations"] for r in (st.get("sensitivity_rows") or [])
               if r["config"] in cmp.NUDGED and _isnum(r["rhs_evaluations"])]
-    if _isnum(R(HC, "rhs_evaluations")):
-        nudged.append(R(HC, "rhs_evaluations"))
+    if _isnum(hce):
+        nudged.append(hce)
     scatter = max(nudged) / min(nudged) - 1.0 if len(nudged) > 1 else None
     chaos = (f"; a 1 % change of atol alone moves HC's evaluations by {100 * scatter:.0f} % "
              "(section 4), so one run's cost ratio is that uncertain"
@@ -776,8 +778,6 @@ def _render(c: dict[str, Any], elapsed: float) -> str:  # noqa: C901 - one long 
                       f"roughly reproduced ({er:.2f}x in evaluations; wall times are too noisy "
                       f"on a shared machine to say more{chaos})" if er else "",
                       f"partly: friction costs {er:.2f}x here, not 2.2x{chaos}" if er else "")])
-    lnw, hcw = R(LN, "wall_time_s"), R(HC, "wall_time_s")
-    lne, hce = R(LN, "rhs_evaluations"), R(HC, "rhs_evaluations")
     slowest = max(model_rows, key=lambda r: r["rhs_evaluations"] or 0) if model_rows else None
     has_ln = _isnum(lne) and _isnum(hce)
     T.append(["Cost: LN the slowest, about twice HC and LW", "55 vs 24-26 min",

@@ -132,10 +132,8 @@ def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
                         y[b + 2] -= sn * nz
                     after = y[b] * y[b] + y[b + 1] * y[b + 1] + y[b + 2] * y[b + 2]
                     y[reset_at] += 0.5 * kt * (after - before)
-                    tol = max(sys.bristle_atol, sys.bristle_rtol * sys.slot_mu_s[i, d] * fn / kt)
-                    atol[b] = tol
-                    atol[b + 1] = tol
-                    atol[b + 2] = tol
+                    atol[b: b + 3] = max(sys.bristle_atol,
+                                         sys.bristle_rtol * sys.slot_mu_s[i, d] * fn / kt)
                 elif mem.slot_active[k]:
                     ddot = work.slot_ddot[k]
                     v0 = mem.slot_v0[k]
@@ -153,9 +151,7 @@ def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
                     y[b] = 0.0
                     y[b + 1] = 0.0
                     y[b + 2] = 0.0
-                    atol[b] = sys.bristle_atol
-                    atol[b + 1] = sys.bristle_atol
-                    atol[b + 2] = sys.bristle_atol
+                    atol[b: b + 3] = sys.bristle_atol
     status = OK
     if sys.self_contact:
         found = work.ints[INT_PAIR_COUNT]
