@@ -51,7 +51,7 @@ def _substep(sys, y, tau):
     n = sys.node_count
     p = sys.thread_i.shape[0]
     buf = np.zeros((5, n, 3))
-    return damping.damping_substep(0.0, tau, y, energy_offset(n, sys.slots_per_node), sys,
+    return damping.damping_substep(0.0, tau, 0.0, y, energy_offset(n, sys.slots_per_node), sys,
                                    np.zeros((p, 2), np.int64), np.zeros((p, 5)), np.zeros(n), buf,
                                    np.zeros(p))
 

@@ -61,10 +61,13 @@ def point_bodies(mass, radius, material, net_node) -> Net:
 
 def impact(model: str = "hunt_crossley", speed: float = 1.0, body: str = "inner-node",
            against: Literal["plane", "sphere"] = "plane", alpha_c: float | None = None,
+           method: str = "dopri5", samples: int = 4000, resolution: float | None = None,
            out: str | Path | None = None) -> dict[str, Any]:
-    """One head-on impact at ``speed`` (m/s); returns ``restitution`` (separation speed over
-    approach speed), ``peak_force_N``, ``duration_s``, ``max_penetration_m`` and the model's
-    nominal ``1 - alpha_c v0``."""
+    """One head-on impact at ``speed`` (m/s), integrated by ``method`` and sampled ``samples``
+    times (every sample is a stop time, which also bounds a fixed-step method's step; the
+    semi-implicit method's ``contact_resolution`` is ``resolution``, if given); returns
+    ``restitution`` (separation speed over approach speed), ``peak_force_N``, ``duration_s``,
+    ``max_penetration_m`` and the model's nominal ``1 - alpha_c v0``."""
     if against not in TARGETS:
         raise ValueError(f"against = {against!r} is not allowed: expected one of "
                          f"{', '.join(TARGETS)}")
@@ -77,8 +80,11 @@ def impact(model: str = "hunt_crossley", speed: float = 1.0, body: str = "inner-
         "name": "impact-bench", "duration": duration,
         "net": {"beta": 0.0},
         "contact": {"normal": model, "friction": "none", "self_contact": against == "sphere"},
-        "output": {"interval": duration / 4000.0},
+        "integrator": {"method": method},
+        "output": {"interval": duration / samples},
     }
+    if resolution is not None:
+        data["integrator"]["contact_resolution"] = resolution
     if alpha_c is not None:
         pair = [mat, "aluminium"] if against == "plane" else [mat, mat]
         data["contact_pairs"] = [{"materials": pair, "alpha_c": alpha_c}]
@@ -119,9 +125,10 @@ def _impact_time_scale(model, m, r, mat, is_net, speed) -> float:
 
 
 def drag(friction: str = "bristle", rate: float = 0.05, duration: float | None = None,
-         bristle_atol: float | None = None, out: str | Path | None = None) -> dict[str, Any]:
+         bristle_atol: float | None = None, method: str = "dopri5",
+         out: str | Path | None = None) -> dict[str, Any]:
     """The friction check: an inner node resting on the ground (g = 9.81, Hunt-Crossley) pulled
-    by a force rising at ``rate`` (N/s) along X.
+    by a force rising at ``rate`` (N/s) along X, integrated by ``method``.
 
     Returns ``breakaway_force_N`` (the pull at the first sample where the contact slips),
     ``sliding_force_N`` (``|F_t|`` at the end), ``mu_s_Fn``, ``mu_k_Fn``, and the largest
@@ -145,10 +152,11 @@ def drag(friction: str = "bristle", rate: float = 0.05, duration: float | None =
         "debris": [{"type": "ground", "center": [0.0, 0.0, 0.0], "axis": [0.0, 0.0, 1.0],
                     "material": "aluminium"}],
         "contact": {"normal": "hunt_crossley", "friction": friction, "self_contact": False},
+        "integrator": {"method": method},
         "output": {"interval": duration / 2000.0},
     }
     if bristle_atol is not None:
-        data["integrator"] = {"bristle_atol": bristle_atol}
+        data["integrator"]["bristle_atol"] = bristle_atol
     scenario = load_scenario(data)
     bodies = point_bodies([m], [r], [mat], [is_net])
     state = (np.array([[0.0, 0.0, r - rest_depth]]), np.zeros((1, 3)))

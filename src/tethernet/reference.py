@@ -34,7 +34,7 @@ import numpy as np
 from scipy.integrate import RK45
 
 from . import runner
-from .kernels import dopri
+from .kernels import dopri, threads
 from .kernels.rhs import rhs
 from .model.scenario import ScenarioError
 from .model.system import Model
@@ -116,7 +116,7 @@ def run_scipy(model: Model, path: str | Path, progress=None,
                                f"{step_message or 'state became NaN/inf'}")
                     break
                 accepted += 1
-                dopri._hold_thread_force_peak(solver.y, sys, work,
+                threads.hold_thread_force_peak(solver.y, sys, work,
                                               smp.node_thread_force_peak[smp.count[0]])
                 dense = None
                 while k <= end and stops[k] <= solver.t:

@@ -16,6 +16,7 @@ from .kernels.memory import PAIR_OVERFLOW, TUNNELLING, refresh_candidates
 from .kernels.rhs import rhs
 from .kernels.state import new_memory, new_work
 from .model.scenario import Scenario, load_scenario
+from .model.net import highest_natural_frequency_bound
 from .model.system import Model, assemble
 from .results import EVENT_DTYPE, Results, ResultsWriter, energy_total, recorded
 
@@ -47,19 +48,36 @@ def new_memory_and_work(model: Model, log_capacity: int | None = None):
             new_work(n, model.net.thread_count, slots, pair_capacity(n)))
 
 
+def time_step(model: Model) -> float:
+    """The semi-implicit method's fixed step (s): ``integrator.time_step``, or ``1 /
+    omega_max``, half the symplectic Euler bound ``2 / omega_max`` of the undamped threads (inf
+    without threads: the contacts and the stop times alone set the steps); 0 for the adaptive
+    methods."""
+    s = model.scenario.integrator
+    if s.method != "semi-implicit":
+        return 0.0
+    if s.time_step is not None:
+        return float(s.time_step)
+    omega = highest_natural_frequency_bound(model.net)
+    return 1.0 / omega if omega > 0.0 else math.inf
+
+
 def new_stepper(model: Model) -> dopri.Stepper:
     s = model.scenario.integrator
     n = len(model.y0)
+    h = time_step(model)
     settings = np.array([s.rtol, s.max_step, s.min_step, s.max_displacement_fraction,
-                         dopri.NORM_MAX if s.norm == "max" else dopri.NORM_RMS])
-    # the damping sub-flow's scratch (method dopri5-rkc), empty for the others
+                         dopri.NORM_MAX if s.norm == "max" else dopri.NORM_RMS, h,
+                         s.contact_resolution])
+    # the damping sub-flow's scratch (dopri5-rkc, semi-implicit), empty for the others
     nodes = model.node_count if model.system.damping_split else 0
     threads = model.net.thread_count if model.system.damping_split else 0
+    clock = np.array([0.0, h, 0.0])
     return dopri.Stepper(np.zeros((7, n)), np.zeros(n), np.zeros(n), np.zeros(n),
                          model.atol.copy(),
-                         settings, np.zeros(3), np.zeros(7, np.int64),
+                         settings, clock, np.zeros(7, np.int64),
                          np.full(4, np.nan), np.zeros(model.net.thread_count, np.int8),
-                         np.zeros(n if nodes else 0),
+                         np.zeros(n if nodes or h else 0),
                          np.zeros((5, nodes, 3)), np.zeros((threads, 2), np.int64),
                          np.zeros((threads, 5)), np.zeros(nodes), np.zeros(threads))
 
@@ -175,7 +193,11 @@ def _failure_message(status: int, fail: np.ndarray, model: Model) -> str:
                 f"{where}")
     if status == dopri.NOT_FINITE:
         where = f"node {int(fail[1]) + 1}" if fail[1] >= 0 else "contact/energy state"
-        return f"state became NaN/inf at t = {t:.9g} s (first at {where})"
+        message = f"state became NaN/inf at t = {t:.9g} s (first at {where})"
+        if model.scenario.integrator.method == "semi-implicit":
+            message += (f"; the fixed step ({fail[3]:.3g} s) may be beyond the stability bound:"
+                        " lower integrator.time_step or integrator.contact_resolution")
+        return message
     if status == TUNNELLING:
         other = f" against node {int(fail[2]) + 1}" if fail[2] >= 0 else " into the debris"
         return (f"tunnelling at t = {t:.9g} s: node {int(fail[1]) + 1} penetrated {fail[3]:.3g} "

@@ -30,6 +30,7 @@ threads' tensions at snaps are not dopri5's.
 import math
 
 from . import kernel
+from .state import DAMPING_EVALUATIONS
 from .threads import add_pair_force, thread_geometry
 
 # the damping parameter epsilon of the Chebyshev polynomial: w0 = 1 + epsilon / s^2.
@@ -79,20 +80,21 @@ def rkc_stages(z):
 
 
 @kernel
-def prepare(pos, tail, head, thread_i, thread_j, rest_length, stiffness, beta, node_mass, taut,
-            geometry, node_rate, start_stretch):
+def prepare(pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness, beta, node_mass,
+            taut, geometry, node_rate, start_stretch):
     """Collect the stretched threads for ``D(tail + head)``: their nodes ``i, j`` into ``taut``
     (P, 2), unit vector ``e`` (i to j), damping ``beta k`` and clip ``k (l - l0)`` into
     ``geometry`` (P, 5); every thread's stretch replaces its ``start_stretch``.
 
-    ``tail`` is the damping of the step that ended here (half of it: the stepper calls with
-    ``tail = 0, head = h / 2`` before a step and ``tail = h / 2, head = 0`` after it).
-    The damping force jumps from 0 to ``beta k v_r`` when a thread snaps taut: a thread slack
-    at the step's start (``start_stretch`` ``s_0 <= 0``) and stretched now (``s_1 > 0``)
-    snapped at ``theta = s_0 / (s_0 - s_1)`` of it (linear in between), so its tail is
-    ``2 (1 - theta) tail`` instead of ``tail``: its ``beta k`` is scaled by
-    ``(2 (1 - theta) tail + head) / (tail + head)``. Without this the snap's damping impulse
-    is off by up to ``beta k v_r h / 2`` (first order in h).
+    ``tail`` is the damping of the step that ended here, ``ended`` s long (dopri5-rkc's
+    Strang splitting calls with ``tail = 0, head = h / 2`` before a step and ``tail = h / 2,
+    head = 0, ended = h`` after it; the semi-implicit stepper with ``tail = ended = h`` after
+    its step). The damping force jumps from 0 to ``beta k v_r`` when a thread snaps taut: a
+    thread slack at the step's start (``start_stretch`` ``s_0 <= 0``) and stretched now
+    (``s_1 > 0``) snapped at ``theta = s_0 / (s_0 - s_1)`` of it (linear in between), so its
+    tail is ``(1 - theta) ended`` instead of ``tail``: its ``beta k`` is scaled by
+    ``((1 - theta) ended + head) / (tail + head)``. Without this the snap's damping impulse
+    is off by up to ``beta k v_r tail`` (first order in h).
 
     Returns ``(count, rho)``: ``rho = max_i 2 sum_p beta k_p / m_i`` over the stretched
     threads of node ``i`` bounds the spectral radius of the damping (block Gershgorin).
@@ -111,7 +113,7 @@ def prepare(pos, tail, head, thread_i, thread_j, rest_length, stiffness, beta, n
             continue
         c = beta * stiffness[p]
         if tail > 0.0 and s0 <= 0.0:
-            c *= (2.0 * (1.0 - s0 / (s0 - stretch)) * tail + head) / (tail + head)
+            c *= ((1.0 - s0 / (s0 - stretch)) * ended + head) / (tail + head)
         taut[count, 0] = i
         taut[count, 1] = j
         geometry[count, 0] = dx / length
@@ -157,12 +159,12 @@ def _kinetic(vel, node_mass):
 
 
 @kernel
-def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, buf,
+def damping_substep(tail, head, ended, y, energy_at, sys, taut, geometry, node_rate, buf,
                     start_stretch):
     """Advance the velocities in ``y`` by the damping sub-flow ``D(tau)``, ``tau = tail +
     head`` (module docstring), and add the kinetic energy it removes to the threads'
-    dissipated energy ``y[energy_at]``. ``tail``, ``head`` and ``start_stretch``: see
-    :func:`prepare`.
+    dissipated energy ``y[energy_at]``. ``tail``, ``head``, ``ended`` and ``start_stretch``:
+    see :func:`prepare`.
 
     Damped RKC2 (``s`` stages, ``b_0 = b_1 = b_2``, ``b_j = T_j''(w0) / T_j'(w0)^2``):
     ``Y_1 = Y_0 + mu~_1 tau F_0``,
@@ -177,9 +179,9 @@ def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, bu
     pos = y[: 3 * n].reshape((n, 3))
     vel = y[3 * n: 6 * n].reshape((n, 3))
     tau = tail + head
-    count, rho = prepare(pos, tail, head, sys.thread_i, sys.thread_j, sys.thread_rest_length,
-                         sys.thread_stiffness, sys.beta, sys.node_mass, taut, geometry,
-                         node_rate, start_stretch)
+    count, rho = prepare(pos, tail, head, ended, sys.thread_i, sys.thread_j,
+                         sys.thread_rest_length, sys.thread_stiffness, sys.beta, sys.node_mass,
+                         taut, geometry, node_rate, start_stretch)
     if count == 0 or tau <= 0.0:
         return 0
     evaluations = 0
@@ -238,3 +240,13 @@ def damping_substep(tail, head, y, energy_at, sys, taut, geometry, node_rate, bu
                 vel[i, c] = buf[a, i, c]
     y[energy_at] += kinetic0 - _kinetic(vel, sys.node_mass)
     return evaluations
+
+
+@kernel
+def damp_state(tail, head, ended, y, sys, st):
+    """The damping sub-flow ``D(tail + head)`` on ``y`` (:func:`prepare`) with a stepper's
+    scratch in ``st``, counting its evaluations."""
+    n = sys.node_count
+    st.counters[DAMPING_EVALUATIONS] += damping_substep(
+        tail, head, ended, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp_taut,
+        st.damp_geometry, st.damp_rate, st.damp_buf, st.damp_stretch)

@@ -22,21 +22,19 @@ from typing import NamedTuple
 
 import numpy as np
 from . import kernel
-from .damping import damping_substep
-from .geometry import FACE_BOTTOM, FACE_GROUND, FACE_TOP, debris_contact
+from .damping import damp_state
+from .geometry import (FACE_BOTTOM, FACE_GROUND, FACE_TOP, debris_contact,
+                       displacement_limit)
 from .memory import OK, PAIR_OVERFLOW, active_contact_count, refresh_candidates, update_memory
-from .rhs import rhs, rhs_inline
-from .state import (INT_NEW_A, INT_NEW_B, INT_NEW_KIND, INT_PAIR_COUNT, SCALAR_CONTACT_ENERGY,
-                    SCALAR_NEW_RATIO)
-from .threads import thread_elastic_energy, thread_forces
-
-# advance() status codes
-DONE = 0
-BUFFER_FULL = 1
-LOG_FULL = 2
-STEP_COLLAPSE = -1
-NOT_FINITE = -2
-# TUNNELLING = -3 and PAIR_OVERFLOW = -4 come from memory.update_memory
+from .rhs import rhs, rhs_inline, rhs_without_friction
+from .semi_implicit import integrate_fixed
+from .state import (  # noqa: F401 (the status codes and counters are read as dopri.X)
+                    ACCEPTED, BUFFER_FULL, DAMPING_EVALUATIONS, DONE, INT_NEW_A, INT_NEW_B,
+                    INT_NEW_KIND, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, ONSET_RETRIES, REJECTED,
+                    RHS_EVALUATIONS, SAMPLE_EVALUATIONS, SCALAR_CONTACT_ENERGY,
+                    SCALAR_NEW_RATIO, STEP_COLLAPSE, THREAD_SNAPS)
+from .threads import (count_snaps, hold_thread_force_peak, thread_elastic_energy,
+                      thread_force_on_nodes)
 
 C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
@@ -65,23 +63,15 @@ NORM_MAX = 0
 NORM_RMS = 1
 MAX_ONSET_RETRIES = 8
 
-# Stepper.counters
-ACCEPTED = 0
-REJECTED = 1
-RHS_EVALUATIONS = 2
-ONSET_RETRIES = 3
-SAMPLE_EVALUATIONS = 4
-DAMPING_EVALUATIONS = 5   # evaluations of the threads' damping alone (method dopri5-rkc)
-THREAD_SNAPS = 6          # threads found taut after a step and slack before it, or the reverse
-
-
 class Stepper(NamedTuple):
     k: np.ndarray          # (7, n) stages
     y_new: np.ndarray      # (n,)
     y_tmp: np.ndarray      # (n,)
     err: np.ndarray        # (n,) error estimate
     atol: np.ndarray       # (n,) per-component absolute tolerance
-    settings: np.ndarray   # (5,) rtol, max_step, min_step, max_displacement_fraction, norm
+    settings: np.ndarray   # (7,) rtol, max_step, min_step, max_displacement_fraction, norm,
+    #                        time_step (semi-implicit; 0 for the adaptive steppers),
+    #                        contact_resolution (semi-implicit)
     clock: np.ndarray      # (3,) t, h, previous t
     counters: np.ndarray   # (7,) int64, see ACCEPTED.. above
     fail: np.ndarray       # (4,) time, node (0-based) or count, other, value
@@ -221,21 +211,6 @@ def locate_onset(y, k, h, sys, work):
 
 
 @kernel
-def displacement_limit(y, sys, fraction):
-    """Largest step for which no node moves more than ``fraction`` of its radius."""
-    n = sys.node_count
-    h = math.inf
-    for i in range(n):
-        vx = y[3 * n + 3 * i]
-        vy = y[3 * n + 3 * i + 1]
-        vz = y[3 * n + 3 * i + 2]
-        v = math.sqrt(vx * vx + vy * vy + vz * vz)
-        if v > 0.0:
-            h = min(h, fraction * sys.node_radius[i] / v)
-    return h
-
-
-@kernel
 def _largest_error_node(err, y, y_new, atol, rtol, n):
     worst = 0.0
     where = 0
@@ -249,31 +224,6 @@ def _largest_error_node(err, y, y_new, atol, rtol, n):
     if where < 6 * n:
         return (where % (3 * n)) // 3
     return -1
-
-
-@kernel
-def _damping(tail, head, y, sys, st):
-    """The damping sub-flow ``D(tail + head)`` on ``y`` (method dopri5-rkc, see
-    ``damping.prepare``), counting its evaluations."""
-    n = sys.node_count
-    st.counters[DAMPING_EVALUATIONS] += damping_substep(
-        tail, head, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp_taut, st.damp_geometry,
-        st.damp_rate, st.damp_buf, st.damp_stretch)
-
-
-@kernel
-def count_snaps(tension, taut):
-    """The threads whose state (taut: ``T > 0``, or slack) differs from ``taut``, which is
-    updated. Each kinks the force on its nodes inside the step (Eq. 3 is tension-only), where
-    Runge-Kutta's local error is O(h^2) instead of O(h^5): the snaps of a large net's threads,
-    not its contacts, hold its deployment's steps (docs/notes.md)."""
-    snaps = 0
-    for p in range(tension.shape[0]):
-        now = 1 if tension[p] > 0.0 else 0
-        if now != taut[p]:
-            snaps += 1
-            taut[p] = now
-    return snaps
 
 
 @kernel
@@ -313,7 +263,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             base = st.base
             for c in range(n_state):
                 base[c] = y[c]
-            _damping(0.0, 0.5 * h, base, sys, st)
+            damp_state(0.0, 0.5 * h, 0.0, base, sys, st)
             rhs_inline(t, base, k[0], sys, mem, work)
             st.counters[RHS_EVALUATIONS] += 1
         # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B)
@@ -350,7 +300,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             if split:
                 # the damping's second half-step (two half-steps damp the stiff modes more
                 # than one sub-step over both would, which the explicit step needs)
-                _damping(0.5 * h, 0.0, y_new, sys, st)
+                damp_state(0.5 * h, 0.0, h, y_new, sys, st)
             for c in range(n_state):
                 y[c] = y_new[c]
                 k[0, c] = k[6, c]
@@ -363,7 +313,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
                 st.counters[RHS_EVALUATIONS] += 1
             st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
             if smp.count[0] < smp.time.shape[0]:
-                _hold_thread_force_peak(y, sys, work, smp.node_thread_force_peak[smp.count[0]])
+                hold_thread_force_peak(y, sys, work, smp.node_thread_force_peak[smp.count[0]])
             factor = 10.0 if e == 0.0 else min(10.0, max(0.2, 0.9 * e ** -0.2))
             if rejected_last:
                 factor = min(factor, 1.0)
@@ -386,29 +336,6 @@ def integrate_to(target, y, sys, mem, work, st, smp):
                 st.fail[3] = st.clock[1]
                 return NOT_FINITE if not math.isfinite(e) else STEP_COLLAPSE
     return DONE
-
-
-@kernel
-def _thread_force_on_nodes(y, sys, work):
-    """Thread forces alone into ``work.force`` (and tensions into ``work.tension``)."""
-    n = sys.node_count
-    work.force[:, :] = 0.0
-    thread_forces(y[: 3 * n].reshape((n, 3)), y[3 * n: 6 * n].reshape((n, 3)), sys.thread_i,
-                  sys.thread_j, sys.thread_rest_length, sys.thread_stiffness, sys.beta,
-                  work.force, work.tension)
-
-
-@kernel
-def _hold_thread_force_peak(y, sys, work, peak_row):
-    """Raise ``peak_row`` (N) to the resultant thread force on each node now; nothing where
-    the peak is not recorded (an empty row)."""
-    if peak_row.shape[0] == 0:
-        return
-    _thread_force_on_nodes(y, sys, work)
-    for i in range(sys.node_count):
-        f = math.sqrt(work.force[i, 0] ** 2 + work.force[i, 1] ** 2 + work.force[i, 2] ** 2)
-        if f > peak_row[i]:
-            peak_row[i] = f
 
 
 @kernel
@@ -483,7 +410,7 @@ def record_sample(t, y, sys, mem, work, st, smp):
     smp.contact_count[row, 1] = (min(work.ints[INT_PAIR_COUNT], work.pair_i.shape[0])
                                   if sys.self_contact else 0)
     # thread forces alone, for the per-node resultant (paper Fig. 7)
-    _thread_force_on_nodes(y, sys, work)
+    thread_force_on_nodes(y, sys, work)
     for p in range(work.tension.shape[0]):
         smp.thread_tension[row, p] = work.tension[p]
     peak = smp.node_thread_force_peak.shape[1] > 0
@@ -520,36 +447,54 @@ def record_sample(t, y, sys, mem, work, st, smp):
 
 
 @kernel
+def _start_rates(fixed, t, y, sys, mem, work, st):
+    if fixed:
+        rhs_without_friction(t, y, st.k[0], sys, mem, work)
+    else:
+        rhs(t, y, st.k[0], sys, mem, work)
+    st.counters[RHS_EVALUATIONS] += 1
+
+
+@kernel
 def start(y, sys, mem, work, st):
-    """Evaluate ``f(t0, y0)``, register contacts present at ``t0`` and pick the first step."""
+    """Evaluate ``f(t0, y0)`` (without the friction for the semi-implicit stepper, which applies
+    it as impulses), register contacts present at ``t0`` and pick the first step."""
     t = st.clock[0]
+    fixed = st.settings[5] > 0.0
     if sys.self_contact and not refresh_candidates(y, sys, mem, work, True):
         st.fail[0] = t
         st.fail[1] = mem.candidate_i.shape[0]
         st.fail[2] = mem.candidate_i.shape[0]
         return PAIR_OVERFLOW
-    rhs(t, y, st.k[0], sys, mem, work)
-    st.counters[RHS_EVALUATIONS] += 1
+    _start_rates(fixed, t, y, sys, mem, work, st)
     count_snaps(work.tension, st.taut)  # sets the threads' state at t0; no snap yet
     status, refresh = update_memory(t, t, y, sys, mem, work, st.fail, st.atol)
     if refresh:
-        rhs(t, y, st.k[0], sys, mem, work)
-        st.counters[RHS_EVALUATIONS] += 1
+        _start_rates(fixed, t, y, sys, mem, work, st)
     if st.clock[1] <= 0.0:
         st.clock[1] = initial_step(t, y, st.k[0], sys, mem, work, st, int(st.settings[4]))
     return status
 
 
 @kernel
+def integrate(target, y, sys, mem, work, st, smp):
+    """Integrate to ``target`` by :func:`integrate_to`, or by ``semi_implicit.integrate_fixed``
+    where ``st.settings[5]``, the fixed time step, is set; returns a status code."""
+    if st.settings[5] > 0.0:
+        return integrate_fixed(target, y, sys, mem, work, st, smp)
+    return integrate_to(target, y, sys, mem, work, st, smp)
+
+
+@kernel
 def advance(stop_time, stop_is_sample, stop_index, y, sys, mem, work, st, smp):
-    """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
-    in ``stop_is_sample``; return a status code (``DONE``, ``BUFFER_FULL``, ``LOG_FULL`` or a
-    negative failure)."""
+    """Integrate through ``stop_time[stop_index[0]:]`` (:func:`integrate`), recording samples
+    at the stops flagged in ``stop_is_sample``; return a status code (``DONE``,
+    ``BUFFER_FULL``, ``LOG_FULL`` or a negative failure)."""
     capacity = smp.time.shape[0]
     while stop_index[0] < stop_time.shape[0]:
         if stop_is_sample[stop_index[0]] and smp.count[0] >= capacity:
             return BUFFER_FULL
-        status = integrate_to(stop_time[stop_index[0]], y, sys, mem, work, st, smp)
+        status = integrate(stop_time[stop_index[0]], y, sys, mem, work, st, smp)
         if status != DONE:
             return status
         if stop_is_sample[stop_index[0]]:

@@ -150,3 +150,18 @@ def debris_gap_bound(debris_type, px, py, pz, cx, cy, cz, ax, ay, az, rc, hh):
     dy = py - cy
     dz = pz - cz
     return math.sqrt(dx * dx + dy * dy + dz * dz) - math.sqrt(rc * rc + hh * hh)
+
+
+@kernel
+def displacement_limit(y, sys, fraction):
+    """Largest step for which no node moves more than ``fraction`` of its radius."""
+    n = sys.node_count
+    h = math.inf
+    for i in range(n):
+        vx = y[3 * n + 3 * i]
+        vy = y[3 * n + 3 * i + 1]
+        vz = y[3 * n + 3 * i + 2]
+        v = math.sqrt(vx * vx + vy * vy + vz * vz)
+        if v > 0.0:
+            h = min(h, fraction * sys.node_radius[i] / v)
+    return h

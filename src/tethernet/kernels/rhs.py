@@ -59,11 +59,13 @@ def _note_penetration(scalars, ints, delta, radius, node, other):
 
 
 @kernel(inline="always")
-def debris_forces(pos, vel, y, dydt, bristle_at, sys, mem, work):
+def debris_forces(pos, vel, y, dydt, bristle_at, sys, mem, work, friction):
     """Normal and friction forces of every node-debris contact slot (SPEC 6-8).
 
     Writes the bristle deflection rates into ``dydt`` and the slot outputs into ``work``;
-    returns the power dissipated by these contacts (W).
+    returns the power dissipated by these contacts (W). ``friction = False`` leaves the
+    friction out (force, power and bristle rates; the slots' friction outputs stay unset):
+    the semi-implicit stepper applies it itself (semi_implicit.py).
     """
     n = sys.node_count
     s_count = sys.slots_per_node
@@ -126,7 +128,7 @@ def debris_forces(pos, vel, y, dydt, bristle_at, sys, mem, work):
                 fx = fn * nx
                 fy = fn * ny
                 fz = fn * nz
-                if sys.friction_model != FRICTION_NONE:
+                if friction and sys.friction_model != FRICTION_NONE:
                     vtx = vx - vn * nx
                     vty = vy - vn * ny
                     vtz = vz - vn * nz
@@ -267,9 +269,10 @@ def self_contact_forces(pos, vel, sys, mem, work):
     return power
 
 
-@kernel
-def rhs(t, y, dydt, sys, mem, work):
-    """``dy/dt`` of the net: ``m_i a_i = sum of thread, external and contact forces``."""
+@kernel(inline="always")
+def equations_of_motion(t, y, dydt, sys, mem, work, friction):
+    """``dy/dt`` of the net: ``m_i a_i = sum of thread, external and contact forces``, the
+    friction forces left out where ``friction`` is False."""
     n = sys.node_count
     pos = y[: 3 * n].reshape((n, 3))
     vel = y[3 * n: 6 * n].reshape((n, 3))
@@ -294,7 +297,7 @@ def rhs(t, y, dydt, sys, mem, work):
     energy_at = bristle_at + 3 * n * sys.slots_per_node
     p_contact = 0.0
     if sys.debris_type.shape[0] > 0:
-        p_contact += debris_forces(pos, vel, y, dydt, bristle_at, sys, mem, work)
+        p_contact += debris_forces(pos, vel, y, dydt, bristle_at, sys, mem, work, friction)
     if sys.self_contact:
         p_contact += self_contact_forces(pos, vel, sys, mem, work)
     for i in range(n):
@@ -306,6 +309,19 @@ def rhs(t, y, dydt, sys, mem, work):
     dydt[energy_at + 1] = p_contact
     dydt[energy_at + 2] = p_ext
     dydt[energy_at + 3] = 0.0  # changes only at the resets between steps
+
+
+@kernel
+def rhs(t, y, dydt, sys, mem, work):
+    """``dy/dt`` of the net (:func:`equations_of_motion`, friction included)."""
+    equations_of_motion(t, y, dydt, sys, mem, work, True)
+
+
+@kernel
+def rhs_without_friction(t, y, dydt, sys, mem, work):
+    """``dy/dt`` of the net without the friction forces, which the semi-implicit stepper
+    applies as impulses (semi_implicit.py)."""
+    equations_of_motion(t, y, dydt, sys, mem, work, False)
 
 
 # The same right-hand side, inlined where the stepper evaluates its stages: a call would pass

@@ -160,6 +160,23 @@ INT_NEW_B = 3               # node j
 INT_TUNNEL_NODE = 4
 INT_TUNNEL_OTHER = 5        # other node of a tunnelling pair, or -1
 
+# the steppers' status codes (dopri.advance)
+DONE = 0
+BUFFER_FULL = 1
+LOG_FULL = 2
+STEP_COLLAPSE = -1
+NOT_FINITE = -2
+# TUNNELLING = -3 and PAIR_OVERFLOW = -4 come from memory.update_memory
+
+# Stepper.counters
+ACCEPTED = 0
+REJECTED = 1
+RHS_EVALUATIONS = 2
+ONSET_RETRIES = 3
+SAMPLE_EVALUATIONS = 4
+DAMPING_EVALUATIONS = 5   # evaluations of the threads' damping alone (dopri5-rkc, semi-implicit)
+THREAD_SNAPS = 6          # threads found taut after a step and slack before it, or the reverse
+
 
 def state_size(node_count: int, slots_per_node: int) -> int:
     return 6 * node_count + 3 * node_count * slots_per_node + ENERGY_COUNT

@@ -114,3 +114,41 @@ def thread_elastic_energy(pos, thread_i, thread_j, rest_length, stiffness):
         if stretch > 0.0:
             e += 0.5 * stiffness[p] * stretch * stretch
     return e
+
+
+@kernel
+def count_snaps(tension, taut):
+    """The threads whose state (taut: ``T > 0``, or slack) differs from ``taut``, which is
+    updated. Each kinks the force on its nodes inside the step (Eq. 3 is tension-only), where
+    Runge-Kutta's local error is O(h^2) instead of O(h^5): the snaps of a large net's threads,
+    not its contacts, hold its deployment's steps (docs/notes.md)."""
+    snaps = 0
+    for p in range(tension.shape[0]):
+        now = 1 if tension[p] > 0.0 else 0
+        if now != taut[p]:
+            snaps += 1
+            taut[p] = now
+    return snaps
+
+
+@kernel
+def thread_force_on_nodes(y, sys, work):
+    """Thread forces alone into ``work.force`` (and tensions into ``work.tension``)."""
+    n = sys.node_count
+    work.force[:, :] = 0.0
+    thread_forces(y[: 3 * n].reshape((n, 3)), y[3 * n: 6 * n].reshape((n, 3)), sys.thread_i,
+                  sys.thread_j, sys.thread_rest_length, sys.thread_stiffness, sys.beta,
+                  work.force, work.tension)
+
+
+@kernel
+def hold_thread_force_peak(y, sys, work, peak_row):
+    """Raise ``peak_row`` (N) to the resultant thread force on each node now; nothing where
+    the peak is not recorded (an empty row)."""
+    if peak_row.shape[0] == 0:
+        return
+    thread_force_on_nodes(y, sys, work)
+    for i in range(sys.node_count):
+        f = math.sqrt(work.force[i, 0] ** 2 + work.force[i, 1] ** 2 + work.force[i, 2] ** 2)
+        if f > peak_row[i]:
+            peak_row[i] = f

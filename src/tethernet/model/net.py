@@ -208,6 +208,16 @@ def thread_damping(net: Net, cfg: NetConfig) -> float:
     return float(cfg.beta)
 
 
+def highest_natural_frequency_bound(net: Net) -> float:
+    """``omega_max`` (rad/s) bounded by Gershgorin over the threads' stiffness:
+    ``omega_max^2 <= max_i 2 sum_p k_p / m_i``, the sum over node i's threads (exact for a
+    taut square grid's highest mode)."""
+    k_sum = np.zeros(net.node_count)
+    np.add.at(k_sum, net.thread_i, net.thread_stiffness)
+    np.add.at(k_sum, net.thread_j, net.thread_stiffness)
+    return float(np.sqrt((2.0 * k_sum / net.node_mass).max()))
+
+
 def initial_state(net: Net, cfg: NetConfig, init: InitialConfig) -> tuple[np.ndarray, np.ndarray]:
     """Initial positions and velocities (N, 3) per SPEC 11."""
     pos = grid_positions(net.nodes_per_side, init.fold * cfg.mesh_length,

@@ -140,7 +140,13 @@ class ContactConfig:
 class IntegratorConfig:
     """Time integration (SPEC 10)."""
 
-    method: Literal["dopri5", "dopri5-rkc", "scipy"] = "dopri5"
+    method: Literal["dopri5", "dopri5-rkc", "semi-implicit", "scipy"] = "dopri5"
+    # semi-implicit only: the fixed step (s); default 1 / omega_max, half the threads' stability
+    # bound (kernels/semi_implicit.py)
+    time_step: float | None = field(default=None, metadata=POSITIVE)
+    # semi-implicit only: h (omega + c / m) of the stiffest contact, < 2 for stability
+    contact_resolution: float = field(default=0.25, metadata=_check(
+        lambda v: 0 < v < 2, "a number in (0, 2)"))
     rtol: float = field(default=1e-6, metadata=POSITIVE)
     atol: float = field(default=1e-6, metadata=POSITIVE)
     norm: Literal["max", "rms"] = "max"
@@ -395,6 +401,11 @@ def validate(s: Scenario) -> Scenario:
                 if pair_key(a, b) not in pairs:
                     raise ScenarioError(f"contact.self_contact = true: no contact properties "
                                         f"for the pair ({a}, {b}); add a [[contact_pairs]] entry")
+    if s.integrator.time_step is not None and s.integrator.method != "semi-implicit":
+        raise ScenarioError(f"integrator.time_step = {s.integrator.time_step} is not allowed "
+                            f"with integrator.method = {s.integrator.method!r}: a fixed step "
+                            "applies only to method 'semi-implicit' (the others choose their "
+                            "steps; bound them with integrator.max_step)")
     from ..results import SAMPLE_FIELDS
 
     for name in s.output.record:

@@ -159,7 +159,7 @@ def assemble(s: Scenario, net: Net | None = None,
         thread_i=net.thread_i.copy(), thread_j=net.thread_j.copy(),
         thread_rest_length=net.thread_rest_length.copy(),
         thread_stiffness=net.thread_stiffness.copy(), beta=float(beta),
-        damping_split=int(s.integrator.method == "dopri5-rkc"),
+        damping_split=int(s.integrator.method in ("dopri5-rkc", "semi-implicit")),
         parallel_threads=int(s.integrator.parallel
                              and len(net.thread_i) >= PARALLEL_THREADS_MIN),
         **node_threads(n, net.thread_i, net.thread_j),

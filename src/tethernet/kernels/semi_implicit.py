@@ -1,0 +1,336 @@
+"""Fixed-step semi-implicit time-stepping, for ``integrator.method = "semi-implicit"``.
+
+With one adaptive step for the whole net, every thread that snaps taut or slack and every
+contact that switches between stick and slip, anywhere in the net, shortens the step
+everywhere: their kinks cut Runge-Kutta's local error from O(h^5) to O(h^2) (docs/notes.md).
+A time-stepping scheme has no error estimate for them to hold; its step ``h`` is set by
+stability and by the contacts' resolution. Each step, from ``t_n`` to ``t_(n+1) = t_n + h``,
+is the splitting
+
+    y_(n+1) = D(h) o F(h) o V(h) y_n
+
+* ``V`` velocity Verlet on every force but friction and the threads' damping (threads'
+  elastic tension, gravity, applied forces, normal contact forces, self-contact), with the
+  velocity-dependent forces (the contacts' damping) evaluated at a predicted velocity
+  (the "modified velocity Verlet" of molecular dynamics, Groot and Warren 1997):
+
+      x_(n+1) = x_n + h v_n + h^2/2 a_n
+      a_(n+1) = M^-1 F(t_(n+1), x_(n+1), v_n + h a_n)
+      v_(n+1) = v_n + h/2 (a_n + a_(n+1))
+
+  one evaluation per step (``a_(n+1)`` starts the next step); second order where the forces
+  are smooth; stable for ``h omega < 2`` on an undamped oscillator. The step is the
+  ``time_step`` (default ``1 / omega_max``, half that bound for the threads' stiffest mode,
+  bounded by Gershgorin, ``max_i 2 sum_p k_p / m_i``), cut for the contacts
+  (:func:`contact_step_limit`) to ``h (omega + c / m) <= contact_resolution`` (default 0.25:
+  an impact's half period in about 13 steps; its restitution within 2 % at 0.5 to 3 m/s,
+  0.4 % at 0.1, against 7 % at 0.5, the error falling as ``h^2``). The energies' rates are
+  integrated by the trapezoidal rule.
+* ``F`` each node-debris contact's friction as an impulse, implicit (below).
+* ``D`` the threads' damping ``beta k`` alone, at fixed positions, by Runge-Kutta-Chebyshev
+  (damping.py, as for ``dopri5-rkc``), one sub-flow over the whole step after it; a thread
+  that snapped taut in the step is damped for the part of it after the snap. The splitting
+  of ``F`` and ``D`` from ``V`` is first order.
+
+The friction of each node-debris contact is implicit Euler of the bristle (Eqs. 21-27) for
+that node alone, at the normal force ``F_n`` at ``x_(n+1)``: the sticking bristle
+``k_b = 1.05e8 N/m`` on a 2 g node has ``omega = 2e5 1/s``, far beyond the explicit bound.
+With the tangential velocity ``v*_t`` after ``V`` and the deflection ``s``, the trial
+
+    v+_t = (v*_t - (h/m) k s) / (1 + (h/m) c + (h^2/m) k),  F = -k (s + h v+_t) - c v+_t
+
+sticks if ``|F| < mu F_n`` (``mu`` of Eq. 24 at ``|v+_t|``), and then ``s+ = s + h v+_t``.
+Otherwise the contact slides: ``F = -mu F_n v*_t/|v*_t|``, ``v+_t = v*_t + h F / m``, unless
+that would reverse the sliding, where friction stops the node within the step
+(``v+_t = 0``, ``F = -m v*_t / h``, ``|F| <= mu F_n``); the deflection is then ``s+ = -F / k``
+(the slip reset ``s_max v_t/|v_t|`` of the modified bristle). The kinetic energy the impulse
+removes, less the change of the bristle's elastic energy, is booked as the contacts'
+dissipated energy, so the energy balance holds through the friction exactly.
+
+What it gives up against Dormand-Prince (docs/notes.md, ``benchmarks/split.py``): no error
+control (the accuracy is the step's), no located contact onsets (a contact begins within
+``onset_tolerance`` of the radius, as the step is cut to reach it, but an impact of about
+0.1 ms takes tens of steps, so its peak force and restitution are those of that resolution),
+first order through the friction and damping splits, and tension peaks as ``dopri5-rkc``
+gives them.
+"""
+
+import math
+
+from . import kernel
+from .damping import damp_state
+from .geometry import displacement_limit
+from .laws import (BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, LINEAR, STICK_MARGIN, friction_mu,
+                   hysteresis_lambda)
+from .memory import OK, active_contact_count, update_memory
+from .rhs import rhs_without_friction
+from .state import (ACCEPTED, DONE, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, RHS_EVALUATIONS,
+                    THREAD_SNAPS)
+from .threads import count_snaps, hold_thread_force_peak
+
+
+@kernel(inline="always")
+def contact_friction(h, m, kt, ct, sx, sy, sz, vx, vy, vz, fn, mu_s, mu_k, v_d):
+    """One contact's friction over a step (module docstring): the bristle deflection ``s`` and
+    tangential velocity ``v*_t`` (both in the tangent plane) at the step's start, after the
+    kick; returns ``(v+_t, s+)`` as six numbers."""
+    a = h / m
+    denom = 1.0 + a * ct + a * h * kt
+    wx = (vx - a * kt * sx) / denom
+    wy = (vy - a * kt * sy) / denom
+    wz = (vz - a * kt * sz) / denom
+    fx = -kt * (sx + h * wx) - ct * wx
+    fy = -kt * (sy + h * wy) - ct * wy
+    fz = -kt * (sz + h * wz) - ct * wz
+    bound = friction_mu(math.sqrt(wx * wx + wy * wy + wz * wz), mu_s, mu_k, v_d) * fn
+    inner = bound * (1.0 - STICK_MARGIN)
+    if fx * fx + fy * fy + fz * fz < inner * inner:
+        return wx, wy, wz, sx + h * wx, sy + h * wy, sz + h * wz
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    bound = friction_mu(speed, mu_s, mu_k, v_d) * fn
+    if speed > a * bound:
+        g = 1.0 - a * bound / speed
+        wx, wy, wz = g * vx, g * vy, g * vz
+        fx, fy, fz = -bound * vx / speed, -bound * vy / speed, -bound * vz / speed
+    else:
+        wx, wy, wz = 0.0, 0.0, 0.0
+        fx, fy, fz = -vx / a, -vy / a, -vz / a
+    if kt <= 0.0:
+        return wx, wy, wz, 0.0, 0.0, 0.0
+    return wx, wy, wz, -fx / kt, -fy / kt, -fz / kt
+
+
+@kernel
+def friction_impulses(h, base, y_new, sys, work):
+    """Apply :func:`contact_friction` to every node-debris contact of ``work``'s evaluation
+    (at the step's end): the node's velocity in ``y_new`` and its bristle deflection, from
+    ``base``'s (which may be ``y_new``), into ``y_new``; book the dissipated energy. Several
+    contacts of one node are taken one after the other."""
+    n = sys.node_count
+    s_count = sys.slots_per_node
+    bristle_at = 6 * n
+    energy_at = bristle_at + 3 * n * s_count
+    dissipated = 0.0
+    for d in range(sys.debris_type.shape[0]):
+        for i in range(n):
+            for f in range(sys.debris_slot_count[d]):
+                k = i * s_count + sys.debris_slot_offset[d] + f
+                delta = work.slot_delta[k]
+                if not delta > 0.0:
+                    continue
+                b = bristle_at + 3 * k
+                nx, ny, nz = work.slot_normal[k, 0], work.slot_normal[k, 1], work.slot_normal[k, 2]
+                if sys.friction_model == JOHNSON:
+                    kt = 8.0 * math.sqrt(sys.node_radius[i] * delta) * sys.slot_gstar[i, d]
+                    ct = 0.0
+                elif sys.friction_model == BRISTLE_UNDAMPED:
+                    kt = sys.slot_kb[i, d]
+                    ct = 0.0
+                else:
+                    kt = sys.slot_kb[i, d]
+                    ct = sys.slot_cb[i, d]
+                sx, sy, sz = base[b], base[b + 1], base[b + 2]
+                sn = sx * nx + sy * ny + sz * nz
+                sx -= sn * nx
+                sy -= sn * ny
+                sz -= sn * nz
+                v = 3 * n + 3 * i
+                vx, vy, vz = y_new[v], y_new[v + 1], y_new[v + 2]
+                vn = vx * nx + vy * ny + vz * nz
+                vtx, vty, vtz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+                m = sys.node_mass[i]
+                wx, wy, wz, qx, qy, qz = contact_friction(
+                    h, m, kt, ct, sx, sy, sz, vtx, vty, vtz, work.slot_fn[k],
+                    sys.slot_mu_s[i, d], sys.slot_mu_k[i, d], sys.velocity_threshold)
+                y_new[v] = vx + wx - vtx
+                y_new[v + 1] = vy + wy - vty
+                y_new[v + 2] = vz + wz - vtz
+                y_new[b] = qx
+                y_new[b + 1] = qy
+                y_new[b + 2] = qz
+                dissipated -= 0.5 * m * (wx * wx + wy * wy + wz * wz
+                                         - vtx * vtx - vty * vty - vtz * vtz)
+                dissipated -= 0.5 * kt * (qx * qx + qy * qy + qz * qz
+                                          - sx * sx - sy * sy - sz * sz)
+    y_new[energy_at + 1] += dissipated
+
+
+@kernel(inline="always")
+def contact_rate(model, delta, delta_dot, kbar, lam, n_exp, k_lin, c_lin, mass):
+    """``omega + c / m`` of one normal contact of penetration ``delta`` on a body of ``mass``:
+    ``omega^2 = (dF_n / d delta) / m`` and ``c = dF_n / d delta_dot`` (Eqs. 10-11), an
+    oscillator for which symplectic Euler is stable where ``h (omega + c / m) < 2``."""
+    if model == LINEAR:
+        return math.sqrt(k_lin / mass) + c_lin / mass
+    d_n1 = delta ** (n_exp - 1.0)
+    stiffness = n_exp * d_n1 * (kbar + lam * delta_dot)
+    return math.sqrt(max(stiffness, 0.0) / mass) + lam * d_n1 * delta / mass
+
+
+@kernel(inline="always")
+def contact_step(h_max, resolution, model, delta, delta_dot, kbar, lam, n_exp, k_lin, c_lin,
+                 mass):
+    """The step ``h <= h_max`` with ``h (omega + c / m) <= resolution`` at the
+    penetration the contact reaches in it, ``delta + h max(delta_dot, 0)``
+    (:func:`contact_rate`; fixed-point iteration, taken from the safe side)."""
+    approach = max(delta_dot, 0.0)
+    h = h_max
+    previous = h_max
+    for _ in range(4):
+        rate = contact_rate(model, delta + approach * h, delta_dot, kbar, lam, n_exp, k_lin,
+                            c_lin, mass)
+        previous = h
+        h = min(h_max, resolution / rate) if rate > 0.0 else h_max
+    return min(h, previous)
+
+
+@kernel
+def contact_step_limit(h, resolution, y, sys, mem, work):
+    """The longest step up to ``h`` that the contacts of the evaluation in ``work`` allow:
+    :func:`contact_step` at ``resolution`` (``integrator.contact_resolution``) for each
+    (node-debris slots and node pairs), and, for a node approaching the debris or another
+    node (a self-contact candidate, state ``y``), the time to close the gap and penetrate
+    ``onset_tolerance`` of the radius, so that a contact begins gently whatever the step (as
+    Dormand-Prince's located onsets do)."""
+    n = sys.node_count
+    s_count = sys.slots_per_node
+    for d in range(sys.debris_type.shape[0]):
+        for i in range(n):
+            for f in range(sys.debris_slot_count[d]):
+                k = i * s_count + sys.debris_slot_offset[d] + f
+                delta = work.slot_delta[k]
+                if not delta > 0.0:
+                    if delta > -math.inf and work.slot_ddot[k] > 0.0:
+                        h = min(h, (sys.onset_tolerance * sys.node_radius[i] - delta)
+                                / work.slot_ddot[k])
+                    continue
+                kbar = sys.slot_kbar[i, d]
+                if mem.slot_active[k]:
+                    lam = mem.slot_lambda[k]
+                else:
+                    lam = hysteresis_lambda(sys.normal_model, sys.slot_alpha[i, d], kbar,
+                                            max(work.slot_ddot[k], 0.0))
+                h = contact_step(h, resolution, sys.normal_model, delta, work.slot_ddot[k],
+                                 kbar, lam, sys.hertz_exponent, sys.slot_k_lin[i, d],
+                                 sys.slot_c_lin[i, d], sys.node_mass[i])
+    if sys.self_contact:
+        pos = y[: 3 * n].reshape((n, 3))
+        vel = y[3 * n: 6 * n].reshape((n, 3))
+        for c in range(mem.candidate_count[0]):
+            i = mem.candidate_i[c]
+            j = mem.candidate_j[c]
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dz = pos[j, 2] - pos[i, 2]
+            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+            gap = dist - sys.node_radius[i] - sys.node_radius[j]
+            if gap <= 0.0:
+                continue
+            approach = -((vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy
+                         + (vel[j, 2] - vel[i, 2]) * dz) / dist
+            if approach > 0.0:
+                tol = sys.onset_tolerance * min(sys.node_radius[i], sys.node_radius[j])
+                h = min(h, (gap + tol) / approach)
+        for p in range(min(work.ints[INT_PAIR_COUNT], work.pair_i.shape[0])):
+            i = work.pair_i[p]
+            j = work.pair_j[p]
+            ri = sys.node_radius[i]
+            rj = sys.node_radius[j]
+            mi = sys.node_material[i]
+            mj = sys.node_material[j]
+            factor = min(sys.node_stiffness_factor[i], sys.node_stiffness_factor[j])
+            kbar = 4.0 / 3.0 * math.sqrt(ri * rj / (ri + rj)) * sys.pair_estar[mi, mj] * factor
+            m_red = sys.node_mass[i] * sys.node_mass[j] / (sys.node_mass[i] + sys.node_mass[j])
+            k_lin = kbar * (2.0 * sys.linear_delta_max / 3.0) ** (sys.hertz_exponent - 1.0)
+            c_lin = 2.0 * sys.linear_damping_ratio * math.sqrt(m_red * k_lin)
+            lam = hysteresis_lambda(sys.normal_model, sys.pair_alpha[mi, mj], kbar,
+                                    max(work.pair_ddot[p], 0.0))
+            h = contact_step(h, resolution, sys.normal_model, work.pair_delta[p],
+                             work.pair_ddot[p], kbar, lam, sys.hertz_exponent, k_lin, c_lin,
+                             m_red)
+    return h
+
+
+@kernel
+def first_non_finite_node(y, n):
+    """The first node whose position or velocity is not finite, or -1."""
+    for c in range(6 * n):
+        if not math.isfinite(y[c]):
+            return (c % (3 * n)) // 3
+    return -1
+
+
+@kernel
+def integrate_fixed(target, y, sys, mem, work, st, smp):
+    """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
+    ``max_displacement_fraction`` of its radius, and to land on ``target``, until
+    ``t == target``; returns a status code. ``st.k[0]`` holds ``dy/dt`` (friction left out) at
+    the step's start and ``work`` that evaluation's contacts; the contact memory is brought up
+    to each step's end before its friction (the forces there are evaluated anyway)."""
+    n_state = y.shape[0]
+    n = sys.node_count
+    time_step = min(st.settings[5], st.settings[1])
+    disp_fraction = st.settings[3]
+    resolution = st.settings[6]
+    contacts_possible = sys.debris_type.shape[0] > 0 or sys.self_contact
+    friction = sys.debris_type.shape[0] > 0 and sys.friction_model != FRICTION_NONE
+    split = sys.damping_split != 0
+    energy_at = 6 * n + 3 * n * sys.slots_per_node
+    y_new = st.y_new
+    f = st.k[0]
+    f_new = st.k[1]
+    log_capacity = mem.log_a.shape[0]
+    while st.clock[0] < target:
+        t = st.clock[0]
+        if mem.log_count[0] + active_contact_count(sys, mem) + 1 > log_capacity:
+            return LOG_FULL
+        h = time_step
+        if contacts_possible:
+            h = contact_step_limit(min(h, displacement_limit(y, sys, disp_fraction)),
+                                   resolution, y, sys, mem, work)
+        landing = False
+        if t + h >= target - 1e-12 * max(1.0, abs(target)):
+            h = target - t
+            landing = True
+        t_new = target if landing else t + h
+        # V: the new positions, and the forces there at the predicted velocities
+        for c in range(3 * n):
+            y_new[c] = y[c] + h * (y[3 * n + c] + 0.5 * h * f[3 * n + c])
+        for c in range(3 * n, 6 * n):
+            y_new[c] = y[c] + h * f[c]
+        for c in range(6 * n, n_state):
+            y_new[c] = y[c]
+        rhs_without_friction(t_new, y_new, f_new, sys, mem, work)
+        st.counters[RHS_EVALUATIONS] += 1
+        status, refresh = update_memory(t_new, t, y_new, sys, mem, work, st.fail, st.atol)
+        if status != OK:
+            return status
+        if refresh:
+            rhs_without_friction(t_new, y_new, f_new, sys, mem, work)
+            st.counters[RHS_EVALUATIONS] += 1
+        st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
+        for c in range(3 * n, 6 * n):
+            y_new[c] = y[c] + 0.5 * h * (f[c] + f_new[c])
+        for c in range(energy_at, n_state):
+            y_new[c] += 0.5 * h * (f[c] + f_new[c])
+        # F, then D
+        if friction:
+            friction_impulses(h, y_new, y_new, sys, work)
+        if split:
+            damp_state(h, 0.0, h, y_new, sys, st)
+        bad = first_non_finite_node(y_new, n)
+        if bad >= 0:
+            st.fail[0] = t
+            st.fail[1] = bad
+            st.fail[2] = -1
+            st.fail[3] = h
+            return NOT_FINITE
+        for c in range(n_state):
+            y[c] = y_new[c]
+            f[c] = f_new[c]
+        st.clock[2] = t
+        st.clock[0] = t_new
+        st.counters[ACCEPTED] += 1
+        if smp.count[0] < smp.time.shape[0]:
+            hold_thread_force_peak(y, sys, work, smp.node_thread_force_peak[smp.count[0]])
+    return DONE
