@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     while status >= 0 and t < end - 1e-12:
         t = min(end, t + args.interval)
         while True:  # a full contact-event log returns early: count it, empty it, go on
-            status = dopri.integrate_to(t, y, model.system, mem, work, st, smp)
+            status = dopri.integrate(t, y, model.system, mem, work, st, smp)
             contacts += int(mem.log_count[0])  # contacts that ended
             mem.log_count[0] = 0
             if status != dopri.LOG_FULL:

@@ -6,9 +6,9 @@ Prints the machine, the kernel compile time (measured once, apart), then one row
 stepper wall time (best of ``--repeat``), simulated time, accepted / rejected steps,
 right-hand-side evaluations, contacts, the speed-up over the baseline run in the same process
 (where a case has one) and, for the capture cases, the first contact, closure and re-opening
-times. ``--perturb N`` adds the spread of steps and wall times over N reruns with ``atol``
-changed by 1-2 %: the captures are chaotic, and their cost scatters by about 20 %. See
-benchmarks/README.md.
+times. ``--perturb N`` adds the spread of steps and wall times over N reruns with ``atol`` (for
+the semi-implicit cases: ``time_step``) changed by 1-2 %: the captures are chaotic, and their
+cost scatters by about 20 %. See benchmarks/README.md.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import scipy
 import tethernet
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
-from tethernet.runner import compile_kernels
+from tethernet.runner import compile_kernels, time_step
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import run_baseline  # noqa: E402
@@ -43,6 +43,8 @@ CASES: dict[str, tuple[str, dict, bool]] = {
     "capture-hc": ("capture", {}, False),
     "capture-hc-nofriction": ("capture", {"contact.friction": "none"}, False),
     "capture-hc-rkc": ("capture", {"integrator.method": "dopri5-rkc"}, False),
+    "capture-hc-semi": ("capture", {"integrator.method": "semi-implicit"}, False),
+    "capture-large-21-semi": ("capture-large-21", {"integrator.method": "semi-implicit"}, False),
     **{f"capture-{m}": ("capture", {"contact.normal": m}, False) for m in CAPTURE_MODELS},
 }
 
@@ -97,29 +99,35 @@ def run_case(name: str, repeat: int) -> dict:
 
 
 def perturbation_factors(count: int) -> list[float]:
-    """``integrator.atol`` factors 0.99, 1.01, 0.98, 1.02, ... for ``--perturb``."""
+    """``integrator.atol`` (or ``time_step``) factors 0.99, 1.01, 0.98, 1.02, ... for
+    ``--perturb``."""
     return [1.0 + (-1) ** (k + 1) * 0.01 * (k // 2 + 1) for k in range(count)]
 
 
 def run_scatter(name: str, count: int) -> dict:
-    """The case again with ``atol`` changed by 1-2 %: a capture is chaotic after its impacts,
-    so its step count is a draw from a distribution, and one run says little about a change
-    of 10 %. Returns the nominal and perturbed runs' accepted steps and wall times."""
+    """The case again with ``atol`` (the semi-implicit method: its ``time_step``) changed by
+    1-2 %: a capture is chaotic after its impacts, so its step count is a draw from a
+    distribution, and one run says little about a change of 10 %. Returns the nominal and
+    perturbed runs' accepted steps and wall times."""
     scenario, overrides, _ = CASES[name]
-    atol = load_scenario(scenario, overrides).integrator.atol
+    model = assemble(load_scenario(scenario, overrides))
+    if model.scenario.integrator.method == "semi-implicit":
+        key, value = "integrator.time_step", time_step(model)
+    else:
+        key, value = "integrator.atol", model.scenario.integrator.atol
     runs = []
     for f in [1.0] + perturbation_factors(count):
         with tempfile.TemporaryDirectory(prefix=f"tethernet-bench-{name}-") as tmp:
-            s = tethernet.run(scenario, overrides={**overrides, "integrator.atol": atol * f},
+            s = tethernet.run(scenario, overrides={**overrides, key: value * f},
                               out=tmp).summary
-        runs.append({"atol_factor": f, "steps_accepted": s["steps_accepted"],
+        runs.append({"factor": f, "perturbed": key, "steps_accepted": s["steps_accepted"],
                      "steps_rejected": s["steps_rejected"], "wall_time_s": s["wall_time_s"]})
     return {"case": name, "runs": runs}
 
 
 def print_scatter(rows: list[dict]) -> None:
     factors = ", ".join(f"{f:g}" for f in perturbation_factors(len(rows[0]["runs"]) - 1))
-    print(f"\ncost scatter over atol x {{1, {factors}}}:")
+    print(f"\ncost scatter over atol (semi-implicit: time_step) x {{1, {factors}}}:")
     print(f"{'case':<28} {'accepted min / median / max':>30} {'wall s min / median / max':>28}")
     for r in rows:
         acc = np.array([x["steps_accepted"] for x in r["runs"]])

@@ -83,8 +83,8 @@ def main() -> None:
                    help="simulated seconds of the short run from t = 0 (default 0.6: the "
                         "corner threads snap at 0.36 s; dopri5 on the 81 x 81 net takes over "
                         "15 minutes of it)")
-    p.add_argument("--methods", nargs="+", default=["dopri5", "dopri5-rkc"],
-                   choices=["dopri5", "dopri5-rkc"])
+    p.add_argument("--methods", nargs="+", default=["dopri5", "dopri5-rkc", "semi-implicit"],
+                   choices=["dopri5", "dopri5-rkc", "semi-implicit"])
     p.add_argument("--json", help="also write the table to this file")
     args = p.parse_args()
     compile_kernels()

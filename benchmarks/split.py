@@ -1,14 +1,16 @@
-"""Accuracy and cost of ``integrator.method = "dopri5-rkc"`` against plain ``dopri5``.
+"""Accuracy and cost of the methods for large nets against plain ``dopri5``.
 
 ``dopri5-rkc`` splits the threads' damping off into a Runge-Kutta-Chebyshev sub-flow (see
-``tethernet/kernels/damping.py``). This runs the same capture with both methods at the same
-tolerances (``rtol = atol = 1e-6``), and with dopri5 at ``1e-7`` to show how far the reference
-itself moves, and prints, side by side: cost (wall, steps, evaluations),
-the capture events, the impacts (the first node-debris impacts one by one, and the
-distribution of every impact's peak force and onset speed), the energy balance and the
-energies at the end, and the largest thread tension.
+``tethernet/kernels/damping.py``); ``semi-implicit`` is fixed-step time-stepping with implicit
+friction (``tethernet/kernels/semi_implicit.py``), at its default step and at a quarter of it.
+This runs the same capture with each (the adaptive ones at ``rtol = atol = 1e-6``), and with
+dopri5 at ``1e-7`` to show how far the reference itself moves, and prints, side by side: cost
+(wall, steps, evaluations), the capture events, the impacts (the first node-debris impacts
+one by one, and the distribution of every impact's peak force and onset speed), the energy
+balance and the energies at the end, and the largest thread tension.
 
     python benchmarks/split.py [--scenario capture-large-21] [--duration 10] [--json FILE]
+                               [--runs dopri5 semi-implicit ...]
     python benchmarks/split.py --scenario capture          # the paper's 6 x 6 capture
 
 A chaotic run (a capture is one: 0.5 s of re-opening time separate two dopri5 runs at
@@ -28,18 +30,25 @@ from pathlib import Path
 import numpy as np
 
 import tethernet
-from tethernet.runner import compile_kernels
+from tethernet.model.scenario import load_scenario
+from tethernet.model.system import assemble
+from tethernet.runner import compile_kernels, time_step
 
 # label: integrator settings. The first is the reference the others are compared against;
 # the last measures how far dopri5 itself moves when only its tolerance changes.
 RUNS = {"dopri5": {"integrator.method": "dopri5"},
         "dopri5-rkc": {"integrator.method": "dopri5-rkc"},
+        "semi-implicit": {"integrator.method": "semi-implicit"},
+        "semi-impl h/4": {"integrator.method": "semi-implicit", "integrator.time_step": "quarter"},
         "dopri5 1e-7": {"integrator.method": "dopri5", "integrator.rtol": 1e-7,
                         "integrator.atol": 1e-7}}
 
 
 def run_method(scenario: str, label: str, duration: float | None) -> dict:
     overrides = {**RUNS[label], "output.record": ["node_position", "thread_tension", "energy"]}
+    if overrides.get("integrator.time_step") == "quarter":
+        model = assemble(load_scenario(scenario, {"integrator.method": "semi-implicit"}))
+        overrides["integrator.time_step"] = time_step(model) / 4
     if duration is not None:
         overrides["duration"] = duration
     with tempfile.TemporaryDirectory(prefix="tethernet-split-") as tmp:
@@ -169,10 +178,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--window", type=float, default=0.1,
                    help="impacts compared one by one in this long after the first contact, s")
     p.add_argument("--json", metavar="FILE")
+    p.add_argument("--runs", nargs="+", choices=list(RUNS), default=list(RUNS),
+                   help="the runs (the first is the reference)")
     args = p.parse_args(argv)
     compile_kernels()
     rows = []
-    for label in RUNS:
+    for label in args.runs:
         rows.append(run_method(args.scenario, label, args.duration))
         print(f"  done {label}: {rows[-1]['summary']['wall_time_s']:.2f} s", file=sys.stderr,
               flush=True)
