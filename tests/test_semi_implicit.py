@@ -89,6 +89,10 @@ def test_free_flight_conserves_momentum(free_flight):
     linear momentum to rounding, and angular momentum about the centre of mass to 1e-6."""
     r = free_flight
     assert r.status == "complete"
+    step = runner.time_step(assemble(load_scenario("free-flight", SEMI)))
+    assert r.summary["time_step_s"] == pytest.approx(step, rel=1e-15)
+    # 30 sample intervals of 0.01 s, each ending in a step cut to land on its sample
+    assert r.summary["steps_accepted"] == 30 * math.ceil(0.01 / step)
     assert r.summary["momentum_drift"] < 1e-12
     m = r.net["node_mass"]
     pos, vel = r.node_position, r.node_velocity

@@ -157,7 +157,7 @@ def energy_total(energy: np.ndarray) -> np.ndarray:
 
 SUMMARY_KEYS = ("simulated_time_s", "wall_time_s", "compile_time_s", "steps_accepted",
                 "steps_rejected", "rhs_evaluations", "damping_evaluations", "thread_snaps",
-                "onset_retries", "momentum_drift",
+                "onset_retries", "time_step_s", "momentum_drift",
                 "energy_balance_error", "max_simultaneous_contacts", "contact_count")
 
 

@@ -248,6 +248,8 @@ def summary_attrs(model: Model, st, mem, wall: float) -> dict[str, Any]:
             "onset_retries": int(st.counters[dopri.ONSET_RETRIES]),
             "damping_evaluations": int(st.counters[dopri.DAMPING_EVALUATIONS]),
             "thread_snaps": int(st.counters[dopri.THREAD_SNAPS]),
+            # the semi-implicit method's fixed step (before the contacts cut it); nan otherwise
+            "time_step_s": float(st.settings[5]) if st.settings[5] > 0.0 else math.nan,
             "event_first_contact": float(mem.events[0]), "event_closure": float(mem.events[1]),
             "event_reopen": float(mem.events[2]),
             "max_simultaneous_contacts": int(mem.stats[1]), "contact_count": int(mem.stats[0])}
