@@ -71,9 +71,10 @@ from .threads import count_snaps, hold_thread_force_peak
 
 @kernel(inline="always")
 def contact_friction(h, m, kt, ct, sx, sy, sz, vx, vy, vz, fn, mu_s, mu_k, v_d):
-    """One contact's friction over a step (module docstring): the bristle deflection ``s`` and
-    tangential velocity ``v*_t`` (both in the tangent plane) at the step's start, after the
-    kick; returns ``(v+_t, s+)`` as six numbers."""
+    """One contact's friction over a step ``h`` on a node of mass ``m`` (module docstring):
+    from the bristle deflection ``s`` (at the step's start) and the tangential velocity
+    ``v*_t`` (after velocity Verlet), both in the tangent plane, returns ``(v+_t, s+)`` as six
+    numbers."""
     a = h / m
     denom = 1.0 + a * ct + a * h * kt
     wx = (vx - a * kt * sx) / denom
@@ -101,11 +102,10 @@ def contact_friction(h, m, kt, ct, sx, sy, sz, vx, vy, vz, fn, mu_s, mu_k, v_d):
 
 
 @kernel
-def friction_impulses(h, base, y_new, sys, work):
+def friction_impulses(h, y_new, sys, work):
     """Apply :func:`contact_friction` to every node-debris contact of ``work``'s evaluation
-    (at the step's end): the node's velocity in ``y_new`` and its bristle deflection, from
-    ``base``'s (which may be ``y_new``), into ``y_new``; book the dissipated energy. Several
-    contacts of one node are taken one after the other."""
+    (at the step's end) to the node's velocity and bristle deflection in ``y_new``; book the
+    dissipated energy. Several contacts of one node are taken one after the other."""
     n = sys.node_count
     s_count = sys.slots_per_node
     bristle_at = 6 * n
@@ -129,7 +129,7 @@ def friction_impulses(h, base, y_new, sys, work):
                 else:
                     kt = sys.slot_kb[i, d]
                     ct = sys.slot_cb[i, d]
-                sx, sy, sz = base[b], base[b + 1], base[b + 2]
+                sx, sy, sz = y_new[b], y_new[b + 1], y_new[b + 2]
                 sn = sx * nx + sy * ny + sz * nz
                 sx -= sn * nx
                 sy -= sn * ny
@@ -315,7 +315,7 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
             y_new[c] += 0.5 * h * (f[c] + f_new[c])
         # F, then D
         if friction:
-            friction_impulses(h, y_new, y_new, sys, work)
+            friction_impulses(h, y_new, sys, work)
         if split:
             damp_state(h, 0.0, h, y_new, sys, st)
         bad = first_non_finite_node(y_new, n)
