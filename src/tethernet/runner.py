@@ -77,7 +77,7 @@ def new_stepper(model: Model) -> dopri.Stepper:
                          model.atol.copy(),
                          settings, clock, np.zeros(7, np.int64),
                          np.full(4, np.nan), np.zeros(model.net.thread_count, np.int8),
-                         np.zeros(n if nodes or h else 0),
+                         np.zeros(n if nodes else 0),
                          np.zeros((5, nodes, 3)), np.zeros((threads, 2), np.int64),
                          np.zeros((threads, 5)), np.zeros(nodes), np.zeros(threads))
 

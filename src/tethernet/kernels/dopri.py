@@ -1,7 +1,8 @@
 """Compiled adaptive Dormand-Prince 5(4) with contact-onset location (SPEC 10).
 
-:func:`advance` steps inside compiled code through a list of stop times (output samples and
-force-law breakpoints) and returns to Python only when its sample buffer is full, the
+:func:`advance` steps inside compiled code (by this module's Dormand-Prince, or the fixed
+step of ``semi_implicit.py``, :func:`integrate`) through a list of stop times (output samples
+and force-law breakpoints) and returns to Python only when its sample buffer is full, the
 contact-event log needs flushing, the run ends, or the integration fails. Per-contact memory
 is updated between accepted steps only, so a rejected step leaves no trace.
 
@@ -73,7 +74,7 @@ class Stepper(NamedTuple):
     #                        time_step (semi-implicit; 0 for the adaptive steppers),
     #                        contact_resolution (semi-implicit)
     clock: np.ndarray      # (3,) t, h, previous t
-    counters: np.ndarray   # (7,) int64, see ACCEPTED.. above
+    counters: np.ndarray   # (7,) int64, see state.ACCEPTED..
     fail: np.ndarray       # (4,) time, node (0-based) or count, other, value
     taut: np.ndarray       # (P,) int8: 1 where the thread was taut (T > 0) after the last step
     # the damping sub-flow of dopri5-rkc (damping.damping_substep); empty otherwise
