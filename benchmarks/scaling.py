@@ -23,6 +23,7 @@ from numba import njit
 import tethernet
 from tethernet.kernels.memory import refresh_candidates
 from tethernet.kernels.rhs import rhs
+from tethernet.model.net import highest_natural_frequency_bound
 from tethernet.model.system import assemble
 from tethernet.runner import compile_kernels, new_memory_and_work
 
@@ -57,12 +58,7 @@ def damping_step_bound(model) -> float:
     about 3.3, so ``h <= 3.3 / (beta omega_max^2)``. ``omega_max^2`` is bounded by
     Gershgorin's ``max_i 2 sum_p k_p / m_i`` over the threads of node i.
     """
-    net = model.net
-    k_sum = np.zeros(net.node_count)
-    np.add.at(k_sum, net.thread_i, net.thread_stiffness)
-    np.add.at(k_sum, net.thread_j, net.thread_stiffness)
-    omega2 = float(np.max(2.0 * k_sum / net.node_mass))
-    return 3.3 / (model.system.beta * omega2)
+    return 3.3 / (model.system.beta * highest_natural_frequency_bound(model.net) ** 2)
 
 
 def contact_state(model) -> np.ndarray:

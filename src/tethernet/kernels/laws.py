@@ -151,6 +151,18 @@ def friction_mu(vt, mu_s, mu_k, v_d):
     return mu_k if vt > v_d else mu_s
 
 
+@kernel(inline="always")
+def tangential_law(model, radius, delta, gstar, kb, cb):
+    """``(k_t, c_t)`` of the friction model ``model`` for a node of ``radius`` at penetration
+    ``delta``: Johnson's ``k_t = 8 sqrt(R delta) G*`` undamped, the undamped bristle's
+    ``k_b``, or the damped bristle's ``k_b, c_b`` (SPEC 8)."""
+    if model == JOHNSON:
+        return 8.0 * math.sqrt(radius * delta) * gstar, 0.0
+    if model == BRISTLE_UNDAMPED:
+        return kb, 0.0
+    return kb, cb
+
+
 @kernel
 def bristle_force(sx, sy, sz, vx, vy, vz, fn, mu_s, mu_k, v_d, k, c):
     """Bristle friction (Eqs. 21-27) for bristle deflection ``s`` and tangential velocity

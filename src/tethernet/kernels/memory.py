@@ -16,9 +16,9 @@ import math
 
 from . import kernel
 
-from .laws import BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, hysteresis_lambda
+from .laws import BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, hysteresis_lambda, tangential_law
 from .broadphase import find_contacts
-from .rhs import find_pair
+from .rhs import find_pair, pair_hertz_stiffness
 from .state import (INT_PAIR_COUNT, INT_TUNNEL_NODE, INT_TUNNEL_OTHER, SCALAR_TUNNEL_DEPTH,
                     SCALAR_TUNNEL_RATIO)
 
@@ -109,10 +109,9 @@ def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
                         continue
                     nx, ny, nz = (work.slot_normal[k, 0], work.slot_normal[k, 1],
                                   work.slot_normal[k, 2])
-                    if sys.friction_model == JOHNSON:
-                        kt = 8.0 * math.sqrt(sys.node_radius[i] * delta) * sys.slot_gstar[i, d]
-                    else:
-                        kt = sys.slot_kb[i, d]
+                    kt = tangential_law(sys.friction_model, sys.node_radius[i], delta,
+                                        sys.slot_gstar[i, d], sys.slot_kb[i, d],
+                                        sys.slot_cb[i, d])[0]
                     before = y[b] * y[b] + y[b + 1] * y[b + 1] + y[b + 2] * y[b + 2]
                     vtx, vty, vtz = work.slot_vt[k, 0], work.slot_vt[k, 1], work.slot_vt[k, 2]
                     vt = math.sqrt(vtx * vtx + vty * vty + vtz * vtz)
@@ -240,10 +239,7 @@ def _merge_pairs(t, t_prev, y, found, sys, mem, work):
             v0 = ddot if ddot > 0.0 else 0.0
             mi = sys.node_material[i]
             mj = sys.node_material[j]
-            ri = sys.node_radius[i]
-            rj = sys.node_radius[j]
-            factor = min(sys.node_stiffness_factor[i], sys.node_stiffness_factor[j])
-            kbar = 4.0 / 3.0 * math.sqrt(ri * rj / (ri + rj)) * sys.pair_estar[mi, mj] * factor
+            kbar = pair_hertz_stiffness(sys, i, j)
             new[q, 0] = v0
             new[q, 1] = hysteresis_lambda(sys.normal_model, sys.pair_alpha[mi, mj], kbar, v0)
             new[q, 2] = _crossing(t, t_prev, work.pair_delta[p], ddot)

@@ -9,8 +9,8 @@ import math
 from . import kernel
 
 from .geometry import debris_contact, debris_gap_bound
-from .laws import (BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, LINEAR, bristle_force,
-                   hysteresis_lambda, normal_force)
+from .laws import (FRICTION_NONE, LINEAR, bristle_force, hysteresis_lambda, normal_force,
+                   tangential_law)
 from .state import (INT_NEW_A, INT_NEW_B, INT_NEW_KIND, INT_PAIR_COUNT, INT_TUNNEL_NODE,
                     INT_TUNNEL_OTHER, SCALAR_CONTACT_ENERGY, SCALAR_NEW_RATIO,
                     SCALAR_TUNNEL_DEPTH, SCALAR_TUNNEL_RATIO)
@@ -139,15 +139,9 @@ def debris_forces(pos, vel, y, dydt, bristle_at, sys, mem, work, friction):
                     sx -= sn * nx
                     sy -= sn * ny
                     sz -= sn * nz
-                    if sys.friction_model == JOHNSON:
-                        kt = 8.0 * math.sqrt(radius * delta) * sys.slot_gstar[i, d]
-                        ct = 0.0
-                    elif sys.friction_model == BRISTLE_UNDAMPED:
-                        kt = sys.slot_kb[i, d]
-                        ct = 0.0
-                    else:
-                        kt = sys.slot_kb[i, d]
-                        ct = sys.slot_cb[i, d]
+                    kt, ct = tangential_law(sys.friction_model, radius, delta,
+                                            sys.slot_gstar[i, d], sys.slot_kb[i, d],
+                                            sys.slot_cb[i, d])
                     ftx, fty, ftz, sdx, sdy, sdz, slip, mu = bristle_force(
                         sx, sy, sz, vtx, vty, vtz, fn, sys.slot_mu_s[i, d], sys.slot_mu_k[i, d],
                         sys.velocity_threshold, kt, ct)
@@ -174,6 +168,27 @@ def debris_forces(pos, vel, y, dydt, bristle_at, sys, mem, work, friction):
                 work.force[i, 1] += fy
                 work.force[i, 2] += fz
     return power
+
+
+@kernel(inline="always")
+def pair_hertz_stiffness(sys, i, j):
+    """``kbar = 4/3 sqrt(R_eq) E* f`` of the node pair ``i, j`` (Eqs. 14-15), ``R_eq =
+    R_i R_j / (R_i + R_j)``, ``f`` the smaller of the nodes' stiffness factors (SPEC 7)."""
+    ri = sys.node_radius[i]
+    rj = sys.node_radius[j]
+    factor = min(sys.node_stiffness_factor[i], sys.node_stiffness_factor[j])
+    return (4.0 / 3.0 * math.sqrt(ri * rj / (ri + rj))
+            * sys.pair_estar[sys.node_material[i], sys.node_material[j]] * factor)
+
+
+@kernel(inline="always")
+def pair_linear_law(sys, kbar, i, j):
+    """The linear model's ``(k_c, c)`` for the node pair ``i, j`` (Eq. 10): the Hertz
+    stiffness's secant at ``2/3 delta_max``, damping ratio ``linear_damping_ratio`` on the
+    reduced mass."""
+    k_lin = kbar * (2.0 * sys.linear_delta_max / 3.0) ** (sys.hertz_exponent - 1.0)
+    m_red = sys.node_mass[i] * sys.node_mass[j] / (sys.node_mass[i] + sys.node_mass[j])
+    return k_lin, 2.0 * sys.linear_damping_ratio * math.sqrt(m_red * k_lin)
 
 
 @kernel
@@ -238,9 +253,7 @@ def self_contact_forces(pos, vel, sys, mem, work):
         _note_penetration(work.scalars, work.ints, delta, min(ri, rj), i, j)
         mi = sys.node_material[i]
         mj = sys.node_material[j]
-        r_eq = ri * rj / (ri + rj)
-        factor = min(sys.node_stiffness_factor[i], sys.node_stiffness_factor[j])
-        kbar = 4.0 / 3.0 * math.sqrt(r_eq) * sys.pair_estar[mi, mj] * factor
+        kbar = pair_hertz_stiffness(sys, i, j)
         idx = find_pair(mem.pair_key, mem.pair_count[0], i * n + j)
         if idx >= 0:
             lam = mem.pair_lambda[idx]
@@ -256,9 +269,7 @@ def self_contact_forces(pos, vel, sys, mem, work):
         k_lin = 0.0
         c_lin = 0.0
         if sys.normal_model == LINEAR:
-            k_lin = kbar * (2.0 * sys.linear_delta_max / 3.0) ** (n_exp - 1.0)
-            m_red = sys.node_mass[i] * sys.node_mass[j] / (sys.node_mass[i] + sys.node_mass[j])
-            c_lin = 2.0 * sys.linear_damping_ratio * math.sqrt(m_red * k_lin)
+            k_lin, c_lin = pair_linear_law(sys, kbar, i, j)
         fn, fel, eel = normal_force(sys.normal_model, delta, ddot, kbar, lam, n_exp, k_lin,
                                     c_lin)
         work.pair_fn[p] = fn

@@ -60,10 +60,10 @@ import math
 from . import kernel
 from .damping import damp_state
 from .geometry import displacement_limit
-from .laws import (BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, LINEAR, STICK_MARGIN, friction_mu,
-                   hysteresis_lambda)
+from .laws import (FRICTION_NONE, LINEAR, STICK_MARGIN, friction_mu, hysteresis_lambda,
+                   tangential_law)
 from .memory import OK, active_contact_count, update_memory
-from .rhs import rhs_without_friction
+from .rhs import pair_hertz_stiffness, pair_linear_law, rhs_without_friction
 from .state import (ACCEPTED, DONE, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, RHS_EVALUATIONS,
                     THREAD_SNAPS)
 from .threads import count_snaps, hold_thread_force_peak
@@ -120,15 +120,9 @@ def friction_impulses(h, y_new, sys, work):
                     continue
                 b = bristle_at + 3 * k
                 nx, ny, nz = work.slot_normal[k, 0], work.slot_normal[k, 1], work.slot_normal[k, 2]
-                if sys.friction_model == JOHNSON:
-                    kt = 8.0 * math.sqrt(sys.node_radius[i] * delta) * sys.slot_gstar[i, d]
-                    ct = 0.0
-                elif sys.friction_model == BRISTLE_UNDAMPED:
-                    kt = sys.slot_kb[i, d]
-                    ct = 0.0
-                else:
-                    kt = sys.slot_kb[i, d]
-                    ct = sys.slot_cb[i, d]
+                kt, ct = tangential_law(sys.friction_model, sys.node_radius[i], delta,
+                                        sys.slot_gstar[i, d], sys.slot_kb[i, d],
+                                        sys.slot_cb[i, d])
                 sx, sy, sz = y_new[b], y_new[b + 1], y_new[b + 2]
                 sn = sx * nx + sy * ny + sz * nz
                 sx -= sn * nx
@@ -234,17 +228,12 @@ def contact_step_limit(h, resolution, y, sys, mem, work):
         for p in range(min(work.ints[INT_PAIR_COUNT], work.pair_i.shape[0])):
             i = work.pair_i[p]
             j = work.pair_j[p]
-            ri = sys.node_radius[i]
-            rj = sys.node_radius[j]
-            mi = sys.node_material[i]
-            mj = sys.node_material[j]
-            factor = min(sys.node_stiffness_factor[i], sys.node_stiffness_factor[j])
-            kbar = 4.0 / 3.0 * math.sqrt(ri * rj / (ri + rj)) * sys.pair_estar[mi, mj] * factor
+            kbar = pair_hertz_stiffness(sys, i, j)
+            k_lin, c_lin = pair_linear_law(sys, kbar, i, j)
             m_red = sys.node_mass[i] * sys.node_mass[j] / (sys.node_mass[i] + sys.node_mass[j])
-            k_lin = kbar * (2.0 * sys.linear_delta_max / 3.0) ** (sys.hertz_exponent - 1.0)
-            c_lin = 2.0 * sys.linear_damping_ratio * math.sqrt(m_red * k_lin)
-            lam = hysteresis_lambda(sys.normal_model, sys.pair_alpha[mi, mj], kbar,
-                                    max(work.pair_ddot[p], 0.0))
+            lam = hysteresis_lambda(sys.normal_model,
+                                    sys.pair_alpha[sys.node_material[i], sys.node_material[j]],
+                                    kbar, max(work.pair_ddot[p], 0.0))
             h = contact_step(h, resolution, sys.normal_model, work.pair_delta[p],
                              work.pair_ddot[p], kbar, lam, sys.hertz_exponent, k_lin, c_lin,
                              m_red)
