@@ -11,9 +11,9 @@ from numpy.polynomial import chebyshev
 
 import tethernet
 from tethernet.kernels import damping
-from tethernet.kernels.state import energy_offset
+from tethernet.kernels.state import energy_offset, new_damping
 from tethernet.model.scenario import ScenarioError
-from tethernet.model.system import assemble
+from tethernet.model.system import assemble, node_threads
 from tethernet.runner import new_stepper
 
 
@@ -39,7 +39,8 @@ def _two_nodes(stretch=1e-3, v_rel=0.3, beta=5.5504e-4, k=2.1991e5, m=(0.01, 0.0
     sys = model.system._replace(
         node_count=2, node_mass=np.array(m, float), node_radius=np.full(2, 0.01),
         thread_i=np.array([0]), thread_j=np.array([1]), thread_rest_length=np.array([1.0]),
-        thread_stiffness=np.array([k]), beta=beta, slots_per_node=0)
+        thread_stiffness=np.array([k]), beta=beta, slots_per_node=0,
+        **node_threads(2, np.array([0]), np.array([1])))
     y = np.zeros(6 * 2 + 4)
     y[3] = 1.0 + stretch
     y[6:9] = [0.0, 0.1, 0.0]
@@ -49,11 +50,8 @@ def _two_nodes(stretch=1e-3, v_rel=0.3, beta=5.5504e-4, k=2.1991e5, m=(0.01, 0.0
 
 def _substep(sys, y, tau):
     n = sys.node_count
-    p = sys.thread_i.shape[0]
-    buf = np.zeros((5, n, 3))
     return damping.damping_substep(0.0, tau, 0.0, y, energy_offset(n, sys.slots_per_node), sys,
-                                   np.zeros((p, 2), np.int64), np.zeros((p, 5)), np.zeros(n), buf,
-                                   np.zeros(p))
+                                   new_damping(sys.node_mass, sys.thread_i, sys.thread_j))
 
 
 @pytest.mark.parametrize("s", [2, 3, 7, 20, 60])
@@ -163,6 +161,93 @@ def test_random_net_conserves_momenta():
     assert 0.0 < ke0 - ke1 == pytest.approx(y[e_at], rel=1e-10)
 
 
+def _crumpled_net(nodes_per_side, seed, stretched=0.5):
+    """A net with random velocities, about ``stretched`` of its threads stretched (positions
+    scattered around the deployed ones)."""
+    rng = np.random.default_rng(seed)
+    s = tethernet.load_scenario("free-flight", {"net.nodes_per_side": nodes_per_side,
+                                                "initial.fold": 1.0,
+                                                "integrator.method": "dopri5-rkc"})
+    model = assemble(s)
+    sys = model.system
+    n = sys.node_count
+    y = model.y0.copy()
+    mesh = np.min(sys.thread_rest_length)
+    y[: 3 * n] += (0.02 * mesh * rng.normal(size=(n, 3))).ravel()
+    y[3 * n: 6 * n] = rng.normal(size=3 * n)
+    taut = np.linalg.norm(y[3 * sys.thread_j[:, None] + np.arange(3)]
+                          - y[3 * sys.thread_i[:, None] + np.arange(3)], axis=1)
+    assert 0.2 < np.mean(taut > sys.thread_rest_length) < 0.8
+    return sys, y
+
+
+def test_parts_give_the_forces_of_all_threads_at_once():
+    """The sub-flow's first stage, part by part (each part's own threads and its ends of those
+    it shares, on its own nodes, in its own numbering), gives ``F_0 = M^-1 sum_p d_p e_p`` of
+    the plain all-threads sum to rounding, on every pulled node, serial and on all cores; the
+    nodes no stretched thread pulls are not in the sub-flow."""
+    sys, y = _crumpled_net(21, 3)
+    n = sys.node_count
+    pos = y[: 3 * n].reshape(n, 3)
+    vel = y[3 * n: 6 * n].reshape(n, 3)
+    # the plain sum over every thread
+    d_ij = pos[sys.thread_j] - pos[sys.thread_i]
+    length = np.linalg.norm(d_ij, axis=1)
+    e = d_ij / length[:, None]
+    stretch = length - sys.thread_rest_length
+    vr = np.einsum("pc,pc->p", vel[sys.thread_j] - vel[sys.thread_i], e)
+    k = sys.thread_stiffness
+    d = np.where(stretch > 0, np.maximum(sys.beta * k * vr, -k * stretch), 0.0)
+    force = np.zeros((n, 3))
+    np.add.at(force, sys.thread_i, d[:, None] * e)
+    np.add.at(force, sys.thread_j, -d[:, None] * e)
+    expected = force / sys.node_mass[:, None]
+    pulled = np.zeros(n, bool)
+    pulled[sys.thread_i[stretch > 0]] = True
+    pulled[sys.thread_j[stretch > 0]] = True
+    scale = np.abs(expected).max()
+    for parallel in (False, True):
+        scratch = new_damping(sys.node_mass, sys.thread_i, sys.thread_j)
+        rows, _ = damping.run_prepare(parallel, 0.0, 1e-6, 0.0, pos, sys, scratch)
+        assert rows >= np.count_nonzero(stretch > 0)
+        numbers = np.concatenate([
+            np.arange(damping._first_number(k, n), damping._first_number(k, n) + count)
+            for k, count in enumerate(scratch.node_count)])
+        nodes = scratch.node[numbers]
+        np.testing.assert_array_equal(np.sort(nodes), np.flatnonzero(pulled))
+        scratch.buf[0, numbers] = vel[nodes]
+        damping.run_stage(parallel, True, scratch, 3, 4, 1e-6, 0.0, 0.0, 0.0, 1.0, 0.0)
+        np.testing.assert_allclose(scratch.buf[1, numbers], expected[nodes], rtol=0,
+                                   atol=1e-12 * scale)
+        np.testing.assert_array_equal(np.abs(expected[~pulled]), 0.0)
+
+
+def test_parallel_substep_is_the_serial_one_bit_for_bit():
+    """The whole sub-step on all cores (``integrator.parallel``) is the serial one, bit for
+    bit: the parts, not the cores, fix every sum's order. Nodes no stretched thread pulls keep
+    their velocities exactly."""
+    sys, y = _crumpled_net(41, 5)
+    n = sys.node_count
+    results = []
+    for parallel in (0, 1):
+        y1 = y.copy()
+        evaluations = _substep(sys._replace(parallel_threads=parallel), y1, 2e-4)
+        assert evaluations >= 10
+        results.append(y1)
+    np.testing.assert_array_equal(results[0], results[1])
+    pos = y[: 3 * n].reshape(n, 3)
+    length = np.linalg.norm(pos[sys.thread_j] - pos[sys.thread_i], axis=1)
+    taut = length > sys.thread_rest_length
+    pulled = np.zeros(n, bool)
+    pulled[sys.thread_i[taut]] = True
+    pulled[sys.thread_j[taut]] = True
+    assert not pulled.all()
+    v0 = y[3 * n: 6 * n].reshape(n, 3)
+    v1 = results[0][3 * n: 6 * n].reshape(n, 3)
+    np.testing.assert_array_equal(v1[~pulled], v0[~pulled])
+    assert (v1[pulled] != v0[pulled]).any(axis=1).all()
+
+
 def test_method_is_validated():
     with pytest.raises(ScenarioError, match="integrator.method.*dopri5-rkc"):
         tethernet.load_scenario("capture", {"integrator.method": "rkc"})
@@ -172,8 +257,8 @@ def test_stepper_has_scratch_only_when_split():
     split = assemble(tethernet.load_scenario("capture", {"integrator.method": "dopri5-rkc"}))
     plain = assemble(tethernet.load_scenario("capture"))
     assert split.system.damping_split == 1 and plain.system.damping_split == 0
-    assert new_stepper(split).damp_buf.shape == (5, split.node_count, 3)
-    assert new_stepper(plain).damp_buf.size == 0
+    assert new_stepper(split).damp.buf.shape == (5, split.node_count, 3)
+    assert new_stepper(plain).damp.buf.size == 0
 
 
 # -- whole runs ------------------------------------------------------------------------------
@@ -188,8 +273,9 @@ def test_deployment_conservation(deployment_rkc, symmetry):
     """The paper's deployment with the split damping: momentum conserved (the sub-flow's
     pair forces are internal), the energy balance closed (its dissipation is booked as the
     kinetic energy it removes), and the square's symmetry kept as with dopri5: bit-exact
-    until about 1.25 s, then rounding amplified by the snaps, to 1e-6 m through 2.0 s and 1e-4
-    m over the 2.5 s (measured 1.2e-7 and 5.7e-5 m)."""
+    until about 1.2 s, then rounding amplified by the snaps, to 1e-5 m through 2.0 s and 5e-4
+    m over the 2.5 s (measured 3.4e-6 and 1.6e-4 m; 1.2e-7 and 5.7e-5 m when the sub-flow
+    summed each node's threads in one order, before its parts, damping.py)."""
     s = deployment_rkc.summary
     assert s["status"] == "complete"
     assert s["momentum_drift"] < 1e-10
@@ -198,8 +284,8 @@ def test_deployment_conservation(deployment_rkc, symmetry):
     err = symmetry["mirror_error"](deployment_rkc.node_position, 6)
     early = deployment_rkc.time <= 2.0
     for op, e in err.items():
-        assert e[early].max() < 1e-6, (op, e[early].max())
-        assert e.max() < 1e-4, (op, e.max())
+        assert e[early].max() < 1e-5, (op, e[early].max())
+        assert e.max() < 5e-4, (op, e.max())
 
 
 def test_deployment_against_dopri5(deployment_rkc, deployment_run):

@@ -14,7 +14,7 @@ import numpy as np
 from .kernels import dopri
 from .kernels.memory import PAIR_OVERFLOW, TUNNELLING, refresh_candidates
 from .kernels.rhs import rhs
-from .kernels.state import new_memory, new_work
+from .kernels.state import new_damping, new_memory, new_work
 from .model.scenario import Scenario, load_scenario
 from .model.net import highest_natural_frequency_bound
 from .model.system import Model, assemble
@@ -70,16 +70,16 @@ def new_stepper(model: Model) -> dopri.Stepper:
                          dopri.NORM_MAX if s.norm == "max" else dopri.NORM_RMS, h,
                          s.contact_resolution])
     # the damping sub-flow's scratch (dopri5-rkc, semi-implicit), empty for the others
-    nodes = model.node_count if model.system.damping_split else 0
-    threads = model.net.thread_count if model.system.damping_split else 0
+    split = model.system.damping_split
+    damp = new_damping(*((model.system.node_mass, model.net.thread_i, model.net.thread_j)
+                         if split else ((), (), ())))
+    base = n if model.scenario.integrator.method == "dopri5-rkc" else 0
     clock = np.array([0.0, h, 0.0])
     return dopri.Stepper(np.zeros((7, n)), np.zeros(n), np.zeros(n), np.zeros(n),
                          model.atol.copy(),
                          settings, clock, np.zeros(7, np.int64),
                          np.full(4, np.nan), np.zeros(model.net.thread_count, np.int8),
-                         np.zeros(n if nodes else 0),
-                         np.zeros((5, nodes, 3)), np.zeros((threads, 2), np.int64),
-                         np.zeros((threads, 5)), np.zeros(nodes), np.zeros(threads))
+                         np.zeros(base), damp)
 
 
 def new_samples(model: Model, rows: int) -> dopri.Samples:

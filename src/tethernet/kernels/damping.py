@@ -29,8 +29,10 @@ threads' tensions at snaps are not dopri5's.
 
 import math
 
+from numba import prange
+
 from . import kernel
-from .state import DAMPING_EVALUATIONS
+from .state import DAMPING_EVALUATIONS, DAMPING_PARTS
 from .threads import add_pair_force, thread_geometry
 
 # the damping parameter epsilon of the Chebyshev polynomial: w0 = 1 + epsilon / s^2.
@@ -79,12 +81,12 @@ def rkc_stages(z):
     return s
 
 
-@kernel
-def prepare(pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness, beta, node_mass,
-            taut, geometry, node_rate, start_stretch):
-    """Collect the stretched threads for ``D(tail + head)``: their nodes ``i, j`` into ``taut``
-    (P, 2), unit vector ``e`` (i to j), damping ``beta k`` and clip ``k (l - l0)`` into
-    ``geometry`` (P, 5); every thread's stretch replaces its ``start_stretch``.
+@kernel(inline="always")
+def _measure_thread(p, pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness, beta,
+                    geometry, taut, start_stretch):
+    """Thread ``p`` for ``D(tail + head)``: if stretched, ``taut[p] = 1`` and its unit vector
+    ``e`` (i to j), damping ``beta k`` and clip ``k (l - l0)`` into ``geometry[p]``; its
+    stretch replaces ``start_stretch[p]``.
 
     ``tail`` is the damping of the step that ended here, ``ended`` s long (dopri5-rkc's
     Strang splitting calls with ``tail = 0, head = h / 2`` before a step and ``tail = h / 2,
@@ -95,83 +97,287 @@ def prepare(pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness, 
     tail is ``(1 - theta) ended`` instead of ``tail``: its ``beta k`` is scaled by
     ``((1 - theta) ended + head) / (tail + head)``. Without this the snap's damping impulse
     is off by up to ``beta k v_r tail`` (first order in h).
-
-    Returns ``(count, rho)``: ``rho = max_i 2 sum_p beta k_p / m_i`` over the stretched
-    threads of node ``i`` bounds the spectral radius of the damping (block Gershgorin).
-    ``node_rate`` (N) is left holding ``1 / m_i``.
     """
-    count = 0
-    for i in range(node_rate.shape[0]):
-        node_rate[i] = 0.0
-    for p in range(thread_i.shape[0]):
-        i = thread_i[p]
-        j = thread_j[p]
-        dx, dy, dz, length, stretch = thread_geometry(pos, i, j, rest_length[p])
-        s0 = start_stretch[p]
-        start_stretch[p] = stretch
-        if stretch <= 0.0:
-            continue
-        c = beta * stiffness[p]
-        if tail > 0.0 and s0 <= 0.0:
-            c *= ((1.0 - s0 / (s0 - stretch)) * ended + head) / (tail + head)
-        taut[count, 0] = i
-        taut[count, 1] = j
-        geometry[count, 0] = dx / length
-        geometry[count, 1] = dy / length
-        geometry[count, 2] = dz / length
-        geometry[count, 3] = c
-        geometry[count, 4] = stiffness[p] * stretch
-        node_rate[i] += c
-        node_rate[j] += c
-        count += 1
+    dx, dy, dz, length, stretch = thread_geometry(pos, thread_i[p], thread_j[p],
+                                                  rest_length[p])
+    s0 = start_stretch[p]
+    start_stretch[p] = stretch
+    if stretch <= 0.0:
+        taut[p] = 0
+        return
+    taut[p] = 1
+    c = beta * stiffness[p]
+    if tail > 0.0 and s0 <= 0.0:
+        c *= ((1.0 - s0 / (s0 - stretch)) * ended + head) / (tail + head)
+    inv_length = 1.0 / length
+    geometry[p, 0] = dx * inv_length
+    geometry[p, 1] = dy * inv_length
+    geometry[p, 2] = dz * inv_length
+    geometry[p, 3] = c
+    geometry[p, 4] = stiffness[p] * stretch
+
+
+@kernel(inline="always")
+def _first_number(part, n):
+    """The first of part ``part``'s numbers: ``ceil(part N / PARTS)``, the first node index
+    ``i`` with ``i PARTS // N == part``."""
+    return (part * n + DAMPING_PARTS - 1) // DAMPING_PARTS
+
+
+@kernel(inline="always")
+def _number(node, place, number_node, inv_mass, next_number):
+    """The sub-flow's number of ``node``, given at its first appearance (``next_number``,
+    then the next one); returns ``(number, next_number)``. ``inv_mass`` sums ``beta k`` until
+    :func:`_gather_part` ends."""
+    a = place[node]
+    if a < 0:
+        a = next_number
+        place[node] = a
+        number_node[a] = node
+        inv_mass[a] = 0.0
+        next_number += 1
+    return a, next_number
+
+
+@kernel(inline="always")
+def _gather_part(part, thread_i, thread_j, thread_class, class_start, taut, geometry, place,
+                 number_node, node_count, node_part, inv_node_mass, rows, row_nodes,
+                 row_thread, class_end, inv_mass, part_rho):
+    """Part ``part``'s stretched threads, its own (class ``2 part``) and those it shares
+    with another part (``2 part + 1``), into ``rows``, ``row_thread`` and ``row_nodes`` (their
+    nodes in the sub-flow's numbers), from ``class_start[c]`` to ``class_end[c]``; the part's
+    nodes that they pull, the only ones whose velocities ``D`` changes, numbered in order of
+    first appearance from the part's first number (``place``, ``number_node``,
+    ``node_count``); ``inv_mass = 1 / m`` by the numbers, and ``part_rho = max_i 2 sum_p
+    beta k_p / m_i`` over the part's nodes. A shared thread's other end is numbered by its
+    own part: :func:`prepare` fills it in after every part is done."""
+    n = place.shape[0]
+    lo = _first_number(part, n)
+    for i in range(lo, _first_number(part + 1, n)):
+        place[i] = -1
+    next_number = lo
+    for c in range(2 * part, 2 * part + 2):
+        # the stretched threads first, without a branch on the data
+        q = class_start[c]
+        for r in range(class_start[c], class_start[c + 1]):
+            p = thread_class[r]
+            row_thread[q] = p
+            q += taut[p]
+        class_end[c] = q
+        for q in range(class_start[c], class_end[c]):
+            p = row_thread[q]
+            for e in range(5):
+                rows[q, e] = geometry[p, e]
+            rate = geometry[p, 3]
+            i = thread_i[p]
+            j = thread_j[p]
+            if c == 2 * part or node_part[i] == part:
+                a, next_number = _number(i, place, number_node, inv_mass, next_number)
+                inv_mass[a] += rate
+                row_nodes[q, 0] = a
+            if c == 2 * part or node_part[j] == part:
+                b, next_number = _number(j, place, number_node, inv_mass, next_number)
+                inv_mass[b] += rate
+                row_nodes[q, 1] = b
+    node_count[part] = next_number - lo
     rho = 0.0
-    for i in range(node_rate.shape[0]):
-        inv_m = 1.0 / node_mass[i]
-        rho = max(rho, 2.0 * node_rate[i] * inv_m)
-        node_rate[i] = inv_m
+    for a in range(lo, next_number):
+        inv_m = inv_node_mass[number_node[a]]
+        rho = max(rho, 2.0 * inv_mass[a] * inv_m)
+        inv_mass[a] = inv_m
+    part_rho[part] = rho
+
+
+@kernel
+def _finish_prepare(thread_i, thread_j, class_start, class_end, place, row_nodes, row_thread,
+                    part_rho):
+    """Both ends of every shared thread's rows in the sub-flow's numbers (each part numbered
+    its own); returns ``(rows, rho)``: the rows of stretched threads (a shared thread has
+    two) and the block Gershgorin bound ``rho`` of the damping's spectral radius."""
+    count = 0
+    rho = 0.0
+    for part in range(DAMPING_PARTS):
+        count += class_end[2 * part] - class_start[2 * part]
+        count += class_end[2 * part + 1] - class_start[2 * part + 1]
+        for q in range(class_start[2 * part + 1], class_end[2 * part + 1]):
+            p = row_thread[q]
+            row_nodes[q, 0] = place[thread_i[p]]
+            row_nodes[q, 1] = place[thread_j[p]]
+        rho = max(rho, part_rho[part])
     return count, rho
 
 
 @kernel
-def damping_acceleration(vel, count, taut, geometry, inv_mass, out):
-    """``out = M^-1 sum_p d_p (+e_p on i, -e_p on j)`` for the velocities ``vel`` (N, 3)."""
-    out[:, :] = 0.0
-    for q in range(count):
-        i = taut[q, 0]
-        j = taut[q, 1]
-        ex, ey, ez = geometry[q, 0], geometry[q, 1], geometry[q, 2]
-        vr = ((vel[j, 0] - vel[i, 0]) * ex + (vel[j, 1] - vel[i, 1]) * ey
-              + (vel[j, 2] - vel[i, 2]) * ez)
-        d = max(geometry[q, 3] * vr, -geometry[q, 4])
-        add_pair_force(out, i, j, d * ex, d * ey, d * ez)
-    for i in range(out.shape[0]):
-        out[i, 0] *= inv_mass[i]
-        out[i, 1] *= inv_mass[i]
-        out[i, 2] *= inv_mass[i]
+def prepare(pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness, beta,
+            geometry, taut, start_stretch, thread_class, class_start, place, number_node,
+            node_count, node_part, inv_node_mass, rows, row_nodes, row_thread, class_end,
+            inv_mass, part_rho):
+    """The stretched threads and the nodes they pull, part by part, for ``D(tail + head)``:
+    :func:`_measure_thread` for every thread, :func:`_gather_part` for every part,
+    :func:`_finish_prepare`. Returns ``(rows, rho)``."""
+    for p in range(thread_i.shape[0]):
+        _measure_thread(p, pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness,
+                        beta, geometry, taut, start_stretch)
+    for part in range(DAMPING_PARTS):
+        _gather_part(part, thread_i, thread_j, thread_class, class_start, taut, geometry, place,
+                     number_node, node_count, node_part, inv_node_mass, rows, row_nodes,
+                     row_thread, class_end, inv_mass, part_rho)
+    return _finish_prepare(thread_i, thread_j, class_start, class_end, place, row_nodes,
+                           row_thread, part_rho)
+
+
+@kernel(parallel=True)
+def prepare_parallel(pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness, beta,
+                     geometry, taut, start_stretch, thread_class, class_start, place,
+                     number_node, node_count, node_part, inv_node_mass, rows, row_nodes,
+                     row_thread, class_end, inv_mass, part_rho):
+    """:func:`prepare` on all cores: the same result, bit for bit (each loop writes only its
+    own thread's or part's entries)."""
+    for p in prange(thread_i.shape[0]):
+        _measure_thread(p, pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness,
+                        beta, geometry, taut, start_stretch)
+    for part in prange(DAMPING_PARTS):
+        _gather_part(part, thread_i, thread_j, thread_class, class_start, taut, geometry, place,
+                     number_node, node_count, node_part, inv_node_mass, rows, row_nodes,
+                     row_thread, class_end, inv_mass, part_rho)
+    return _finish_prepare(thread_i, thread_j, class_start, class_end, place, row_nodes,
+                           row_thread, part_rho)
 
 
 @kernel
-def _kinetic(vel, node_mass):
-    e = 0.0
-    for i in range(vel.shape[0]):
-        e += 0.5 * node_mass[i] * (vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
-    return e
+def run_prepare(parallel, tail, head, ended, pos, sys, d):
+    """:func:`prepare` or :func:`prepare_parallel` on the scratch ``d`` (numba's parallel
+    loops are given arrays: a named tuple's arrays written inside them are not written
+    back)."""
+    if parallel:
+        return prepare_parallel(pos, tail, head, ended, sys.thread_i, sys.thread_j,
+                                sys.thread_rest_length, sys.thread_stiffness, sys.beta,
+                                d.geometry, d.taut, d.start_stretch, d.thread_class,
+                                d.class_start, d.place, d.node, d.node_count, d.node_part,
+                                d.inv_node_mass, d.rows, d.row_nodes, d.row_thread,
+                                d.class_end, d.inv_mass, d.part_rho)
+    return prepare(pos, tail, head, ended, sys.thread_i, sys.thread_j, sys.thread_rest_length,
+                   sys.thread_stiffness, sys.beta, d.geometry, d.taut, d.start_stretch,
+                   d.thread_class, d.class_start, d.place, d.node, d.node_count, d.node_part,
+                   d.inv_node_mass, d.rows, d.row_nodes, d.row_thread, d.class_end,
+                   d.inv_mass, d.part_rho)
+
+
+@kernel(inline="always")
+def _thread_damping(vel, rows, q, i, j):
+    """Row ``q``'s thread's damping force on node i, ``d_p e_p`` with ``d_p = max(beta k v_r,
+    -k (l - l0))`` (the module docstring); ``-d_p e_p`` acts on node j."""
+    ex, ey, ez = rows[q, 0], rows[q, 1], rows[q, 2]
+    vr = ((vel[j, 0] - vel[i, 0]) * ex + (vel[j, 1] - vel[i, 1]) * ey
+          + (vel[j, 2] - vel[i, 2]) * ez)
+    d = max(rows[q, 3] * vr, -rows[q, 4])
+    return d * ex, d * ey, d * ez
+
+
+@kernel(inline="always")
+def _part_forces(part, vel, out, rows, row_nodes, class_start, class_end, node_part):
+    """``out += sum_p d_p (+e_p on i, -e_p on j)`` on part ``part``'s nodes, for the
+    velocities ``vel`` (the sub-flow's numbering): its own threads, and its ends of the
+    threads it shares with another part (each computed by both). A node's number is in its
+    part's range of indices, so ``node_part`` tells a number's part too."""
+    for q in range(class_start[2 * part], class_end[2 * part]):
+        i = row_nodes[q, 0]
+        j = row_nodes[q, 1]
+        fx, fy, fz = _thread_damping(vel, rows, q, i, j)
+        add_pair_force(out, i, j, fx, fy, fz)
+    for q in range(class_start[2 * part + 1], class_end[2 * part + 1]):
+        i = row_nodes[q, 0]
+        j = row_nodes[q, 1]
+        fx, fy, fz = _thread_damping(vel, rows, q, i, j)
+        if node_part[i] == part:
+            out[i, 0] += fx
+            out[i, 1] += fy
+            out[i, 2] += fz
+        else:
+            out[j, 0] -= fx
+            out[j, 1] -= fy
+            out[j, 2] -= fz
+
+
+@kernel(inline="always")
+def _stage_part(part, first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes,
+                class_start, class_end, node_part, node_count, inv_mass):
+    """One Runge-Kutta-Chebyshev stage (:func:`damping_substep`) on part ``part``'s nodes.
+    ``first``: ``F_0 = F(Y_0)`` into ``buf[1]``, ``Y_1`` into ``buf[a]`` and ``Y_0`` into
+    ``buf[b]``; otherwise ``Y_j`` from ``F(Y_(j-1))`` (``Y_(j-1)`` in ``buf[a]``) over
+    ``Y_(j-2)`` in ``buf[b]``. ``buf[0]`` holds ``Y_0``, ``buf[2]`` the forces (zero between
+    stages). Reads ``buf[a]`` of other parts' nodes, writes only its own."""
+    lo = _first_number(part, inv_mass.shape[0])
+    hi = lo + node_count[part]
+    y0 = buf[0]
+    f0 = buf[1]
+    fj = buf[2]
+    if first:
+        for i in range(lo, hi):
+            for c in range(3):
+                f0[i, c] = 0.0
+                fj[i, c] = 0.0
+        _part_forces(part, y0, f0, rows, row_nodes, class_start, class_end, node_part)
+        for i in range(lo, hi):
+            inv_m = inv_mass[i]
+            for c in range(3):
+                f0[i, c] *= inv_m
+                buf[a, i, c] = y0[i, c] + mut * h * f0[i, c]
+                buf[b, i, c] = y0[i, c]
+        return
+    _part_forces(part, buf[a], fj, rows, row_nodes, class_start, class_end, node_part)
+    for i in range(lo, hi):
+        inv_m = inv_mass[i]
+        for c in range(3):
+            buf[b, i, c] = (keep * y0[i, c] + mu * buf[a, i, c] + nu * buf[b, i, c]
+                            + h * (mut * (fj[i, c] * inv_m) + gam * f0[i, c]))
+            fj[i, c] = 0.0
 
 
 @kernel
-def damping_substep(tail, head, ended, y, energy_at, sys, taut, geometry, node_rate, buf,
-                    start_stretch):
+def stage(first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes, class_start, class_end,
+          node_part, node_count, inv_mass):
+    """:func:`_stage_part` for every part."""
+    for part in range(DAMPING_PARTS):
+        _stage_part(part, first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes,
+                    class_start, class_end, node_part, node_count, inv_mass)
+
+
+@kernel(parallel=True)
+def stage_parallel(first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes, class_start,
+                   class_end, node_part, node_count, inv_mass):
+    """:func:`stage` on all cores, part by part: the same result, bit for bit."""
+    for part in prange(DAMPING_PARTS):
+        _stage_part(part, first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes,
+                    class_start, class_end, node_part, node_count, inv_mass)
+
+
+@kernel
+def run_stage(parallel, first, d, a, b, h, keep, mu, nu, mut, gam):
+    """:func:`stage` or :func:`stage_parallel` on the scratch ``d``."""
+    if parallel:
+        stage_parallel(first, d.buf, a, b, h, keep, mu, nu, mut, gam, d.rows, d.row_nodes,
+                       d.class_start, d.class_end, d.node_part, d.node_count, d.inv_mass)
+    else:
+        stage(first, d.buf, a, b, h, keep, mu, nu, mut, gam, d.rows, d.row_nodes,
+              d.class_start, d.class_end, d.node_part, d.node_count, d.inv_mass)
+
+
+@kernel
+def damping_substep(tail, head, ended, y, energy_at, sys, d):
     """Advance the velocities in ``y`` by the damping sub-flow ``D(tau)``, ``tau = tail +
     head`` (module docstring), and add the kinetic energy it removes to the threads'
-    dissipated energy ``y[energy_at]``. ``tail``, ``head``, ``ended`` and ``start_stretch``:
-    see :func:`prepare`.
+    dissipated energy ``y[energy_at]``. ``tail``, ``head`` and ``ended``: see
+    :func:`_measure_thread`; ``d`` is the scratch (``state.Damping``). The stages hold only
+    the nodes that a stretched thread pulls, part by part (on all cores where
+    ``sys.parallel_threads``).
 
     Damped RKC2 (``s`` stages, ``b_0 = b_1 = b_2``, ``b_j = T_j''(w0) / T_j'(w0)^2``):
     ``Y_1 = Y_0 + mu~_1 tau F_0``,
     ``Y_j = (1 - mu_j - nu_j) Y_0 + mu_j Y_(j-1) + nu_j Y_(j-2) + mu~_j tau F(Y_(j-1))
     + gamma~_j tau F_0`` with ``mu~_1 = b_1 w1``, ``mu_j = 2 b_j w0 / b_(j-1)``,
     ``nu_j = -b_j / b_(j-2)``, ``mu~_j = 2 b_j w1 / b_(j-1)``,
-    ``gamma~_j = -(1 - b_(j-1) T_(j-1)(w0)) mu~_j``. ``buf`` is (5, N, 3) scratch.
+    ``gamma~_j = -(1 - b_(j-1) T_(j-1)(w0)) mu~_j``, ``F = M^-1 sum_p d_p e_p``.
 
     Returns the number of damping evaluations (0 when no thread is stretched).
     """
@@ -179,9 +385,8 @@ def damping_substep(tail, head, ended, y, energy_at, sys, taut, geometry, node_r
     pos = y[: 3 * n].reshape((n, 3))
     vel = y[3 * n: 6 * n].reshape((n, 3))
     tau = tail + head
-    count, rho = prepare(pos, tail, head, ended, sys.thread_i, sys.thread_j,
-                         sys.thread_rest_length, sys.thread_stiffness, sys.beta, sys.node_mass,
-                         taut, geometry, node_rate, start_stretch)
+    parallel = sys.parallel_threads != 0
+    count, rho = run_prepare(parallel, tail, head, ended, pos, sys, d)
     if count == 0 or tau <= 0.0:
         return 0
     evaluations = 0
@@ -192,16 +397,13 @@ def damping_substep(tail, head, ended, y, energy_at, sys, taut, geometry, node_r
     h = tau / pieces
     s = rkc_stages(h * rho)
     w0, w1, _ = rkc_parameters(s)
-    kinetic0 = _kinetic(vel, sys.node_mass)
-    y0 = buf[0]
-    f0 = buf[1]
-    fj = buf[2]
-    for _ in range(pieces):
-        for i in range(n):
+    y0 = d.buf[0]
+    for part in range(DAMPING_PARTS):
+        lo = _first_number(part, n)
+        for i in range(lo, lo + d.node_count[part]):
             for c in range(3):
-                y0[i, c] = vel[i, c]
-        damping_acceleration(y0, count, taut, geometry, node_rate, f0)
-        evaluations += 1
+                y0[i, c] = vel[d.node[i], c]
+    for _ in range(pieces):
         # b_j from T_j(w0), T_j'(w0), T_j''(w0), carried along the stages
         _, d2, e2 = _chebyshev(2, w0)
         b_jm2 = e2 / (d2 * d2)          # b_0 = b_2
@@ -212,11 +414,8 @@ def damping_substep(tail, head, ended, y, energy_at, sys, taut, geometry, node_r
         # Y_1 into buf[3]; Y_(j-1), Y_(j-2) alternate between buf[3] and buf[4]
         a = 3
         b = 4
-        mt = b_jm1 * w1 * h
-        for i in range(n):
-            for c in range(3):
-                buf[a, i, c] = y0[i, c] + mt * f0[i, c]
-                buf[b, i, c] = y0[i, c]
+        run_stage(parallel, True, d, a, b, h, 0.0, 0.0, 0.0, b_jm1 * w1, 0.0)
+        evaluations += 1
         for j in range(2, s + 1):
             # now t_prev = T_(j-1)(w0), t_cur = T_j(w0)
             t_prev, t_cur, d_prev, d_cur, e_prev, e_cur = _chebyshev_step(
@@ -226,27 +425,34 @@ def damping_substep(tail, head, ended, y, energy_at, sys, taut, geometry, node_r
             nu = -b_j / b_jm2
             mut = 2.0 * b_j * w1 / b_jm1
             gam = -(1.0 - b_jm1 * t_prev) * mut
-            damping_acceleration(buf[a], count, taut, geometry, node_rate, fj)
+            run_stage(parallel, False, d, a, b, h, 1.0 - mu - nu, mu, nu, mut, gam)
             evaluations += 1
-            keep = 1.0 - mu - nu
-            for i in range(n):
-                for c in range(3):
-                    buf[b, i, c] = (keep * y0[i, c] + mu * buf[a, i, c] + nu * buf[b, i, c]
-                                    + h * (mut * fj[i, c] + gam * f0[i, c]))
             a, b = b, a
             b_jm2, b_jm1 = b_jm1, b_j
-        for i in range(n):
+        for part in range(DAMPING_PARTS):
+            lo = _first_number(part, n)
+            for i in range(lo, lo + d.node_count[part]):
+                for c in range(3):
+                    y0[i, c] = d.buf[a, i, c]
+    # the kinetic energy removed, 1/2 m (v0 - v1).(v0 + v1) on the nodes that changed
+    removed = 0.0
+    for part in range(DAMPING_PARTS):
+        lo = _first_number(part, n)
+        for i in range(lo, lo + d.node_count[part]):
+            node = d.node[i]
+            dot = 0.0
             for c in range(3):
-                vel[i, c] = buf[a, i, c]
-    y[energy_at] += kinetic0 - _kinetic(vel, sys.node_mass)
+                dot += (vel[node, c] - y0[i, c]) * (vel[node, c] + y0[i, c])
+                vel[node, c] = y0[i, c]
+            removed += 0.5 * sys.node_mass[node] * dot
+    y[energy_at] += removed
     return evaluations
 
 
 @kernel
 def damp_state(tail, head, ended, y, sys, st):
-    """The damping sub-flow ``D(tail + head)`` on ``y`` (:func:`prepare`) with a stepper's
-    scratch in ``st``, counting its evaluations."""
+    """The damping sub-flow ``D(tail + head)`` on ``y`` (:func:`damping_substep`) with a
+    stepper's scratch in ``st.damp``, counting its evaluations."""
     n = sys.node_count
     st.counters[DAMPING_EVALUATIONS] += damping_substep(
-        tail, head, ended, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp_taut,
-        st.damp_geometry, st.damp_rate, st.damp_buf, st.damp_stretch)
+        tail, head, ended, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp)

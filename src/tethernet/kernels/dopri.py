@@ -30,7 +30,7 @@ from .memory import OK, PAIR_OVERFLOW, active_contact_count, refresh_candidates,
 from .rhs import rhs, rhs_inline, rhs_without_friction
 from .semi_implicit import integrate_fixed
 from .state import (  # noqa: F401 (the status codes and counters are read as dopri.X)
-                    ACCEPTED, BUFFER_FULL, DAMPING_EVALUATIONS, DONE, INT_NEW_A, INT_NEW_B,
+                    ACCEPTED, Damping, BUFFER_FULL, DAMPING_EVALUATIONS, DONE, INT_NEW_A, INT_NEW_B,
                     INT_NEW_KIND, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, ONSET_RETRIES, REJECTED,
                     RHS_EVALUATIONS, SAMPLE_EVALUATIONS, SCALAR_CONTACT_ENERGY,
                     SCALAR_NEW_RATIO, STEP_COLLAPSE, THREAD_SNAPS)
@@ -77,13 +77,9 @@ class Stepper(NamedTuple):
     counters: np.ndarray   # (7,) int64, see state.ACCEPTED..
     fail: np.ndarray       # (4,) time, node (0-based) or count, other, value
     taut: np.ndarray       # (P,) int8: 1 where the thread was taut (T > 0) after the last step
-    # the damping sub-flow of dopri5-rkc (damping.damping_substep); empty otherwise
-    base: np.ndarray       # (n,) the state after the first damping half-step
-    damp_buf: np.ndarray   # (5, N, 3)
-    damp_taut: np.ndarray  # (P, 2) int
-    damp_geometry: np.ndarray  # (P, 5)
-    damp_rate: np.ndarray  # (N,)
-    damp_stretch: np.ndarray  # (P,) every thread's stretch at the start of the step
+    # the damping sub-flow of dopri5-rkc and semi-implicit (damping.py); empty otherwise
+    base: np.ndarray       # (n,) the state after the first damping half-step (dopri5-rkc)
+    damp: Damping
 
 
 class Samples(NamedTuple):

@@ -250,12 +250,43 @@ def first_non_finite_node(y, n):
 
 
 @kernel
+def nodes_finite(y, n):
+    """Whether every position and velocity is finite: ``sum y_c 0`` is 0, or NaN if one is
+    not (four sums, so that the loop is not held by one chain of additions)."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    m = 6 * n
+    for c in range(0, m - 3, 4):
+        s0 += y[c] * 0.0
+        s1 += y[c + 1] * 0.0
+        s2 += y[c + 2] * 0.0
+        s3 += y[c + 3] * 0.0
+    for c in range(m - m % 4, m):
+        s0 += y[c] * 0.0
+    return (s0 + s1 + s2 + s3) == 0.0
+
+
+@kernel
+def _settle(y, y_cur, f_start, f_cur):
+    """Leave the state in ``y`` and its rates in ``f_start`` (``st.k[0]``) where the stepper
+    kept them in its other buffers (it swaps them at every step instead of copying)."""
+    if y_cur is not y:
+        for c in range(y.shape[0]):
+            y[c] = y_cur[c]
+            f_start[c] = f_cur[c]
+
+
+@kernel
 def integrate_fixed(target, y, sys, mem, work, st, smp):
     """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
     ``max_displacement_fraction`` of its radius, and to land on ``target``, until
     ``t == target``; returns a status code. ``st.k[0]`` holds ``dy/dt`` (friction left out) at
     the step's start and ``work`` that evaluation's contacts; the contact memory is brought up
-    to each step's end before its friction (the forces there are evaluated anyway)."""
+    to each step's end before its friction (the forces there are evaluated anyway). The state
+    and its rates alternate between ``y, st.k[0]`` and ``st.y_new, st.k[1]`` step by step and
+    are left in ``y, st.k[0]`` on return."""
     n_state = y.shape[0]
     n = sys.node_count
     time_step = min(st.settings[5], st.settings[1])
@@ -265,18 +296,21 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
     friction = sys.debris_type.shape[0] > 0 and sys.friction_model != FRICTION_NONE
     split = sys.damping_split != 0
     energy_at = 6 * n + 3 * n * sys.slots_per_node
+    y_cur = y
     y_new = st.y_new
     f = st.k[0]
     f_new = st.k[1]
+    f_start = st.k[0]
     log_capacity = mem.log_a.shape[0]
     while st.clock[0] < target:
         t = st.clock[0]
         if mem.log_count[0] + active_contact_count(sys, mem) + 1 > log_capacity:
+            _settle(y, y_cur, f_start, f)
             return LOG_FULL
         h = time_step
         if contacts_possible:
-            h = contact_step_limit(min(h, displacement_limit(y, sys, disp_fraction)),
-                                   resolution, y, sys, mem, work)
+            h = contact_step_limit(min(h, displacement_limit(y_cur, sys, disp_fraction)),
+                                   resolution, y_cur, sys, mem, work)
         landing = False
         if t + h >= target - 1e-12 * max(1.0, abs(target)):
             h = target - t
@@ -284,22 +318,23 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
         t_new = target if landing else t + h
         # V: the new positions, and the forces there at the predicted velocities
         for c in range(3 * n):
-            y_new[c] = y[c] + h * (y[3 * n + c] + 0.5 * h * f[3 * n + c])
+            y_new[c] = y_cur[c] + h * (y_cur[3 * n + c] + 0.5 * h * f[3 * n + c])
         for c in range(3 * n, 6 * n):
-            y_new[c] = y[c] + h * f[c]
+            y_new[c] = y_cur[c] + h * f[c]
         for c in range(6 * n, n_state):
-            y_new[c] = y[c]
+            y_new[c] = y_cur[c]
         rhs_without_friction(t_new, y_new, f_new, sys, mem, work)
         st.counters[RHS_EVALUATIONS] += 1
         status, refresh = update_memory(t_new, t, y_new, sys, mem, work, st.fail, st.atol)
         if status != OK:
+            _settle(y, y_cur, f_start, f)
             return status
         if refresh:
             rhs_without_friction(t_new, y_new, f_new, sys, mem, work)
             st.counters[RHS_EVALUATIONS] += 1
         st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
         for c in range(3 * n, 6 * n):
-            y_new[c] = y[c] + 0.5 * h * (f[c] + f_new[c])
+            y_new[c] = y_cur[c] + 0.5 * h * (f[c] + f_new[c])
         for c in range(energy_at, n_state):
             y_new[c] += 0.5 * h * (f[c] + f_new[c])
         # F, then D
@@ -307,19 +342,19 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
             friction_impulses(h, y_new, sys, work)
         if split:
             damp_state(h, 0.0, h, y_new, sys, st)
-        bad = first_non_finite_node(y_new, n)
-        if bad >= 0:
+        if not nodes_finite(y_new, n):
             st.fail[0] = t
-            st.fail[1] = bad
+            st.fail[1] = first_non_finite_node(y_new, n)
             st.fail[2] = -1
             st.fail[3] = h
+            _settle(y, y_cur, f_start, f)
             return NOT_FINITE
-        for c in range(n_state):
-            y[c] = y_new[c]
-            f[c] = f_new[c]
+        y_cur, y_new = y_new, y_cur
+        f, f_new = f_new, f
         st.clock[2] = t
         st.clock[0] = t_new
         st.counters[ACCEPTED] += 1
         if smp.count[0] < smp.time.shape[0]:
-            hold_thread_force_peak(y, sys, work, smp.node_thread_force_peak[smp.count[0]])
+            hold_thread_force_peak(y_cur, sys, work, smp.node_thread_force_peak[smp.count[0]])
+    _settle(y, y_cur, f_start, f)
     return DONE

@@ -32,7 +32,8 @@ class System(NamedTuple):
     thread_stiffness: np.ndarray     # (P,) N/m
     beta: float                      # s
     damping_split: int               # 1: the damping is a sub-flow of the stepper (dopri5-rkc)
-    parallel_threads: int            # 1: thread forces on all cores (threads.py)
+    parallel_threads: int            # 1: thread forces and damping on all cores (threads.py,
+    #                                  damping.py)
     node_thread_start: np.ndarray    # (N + 1,) int: CSR of each node's threads
     node_thread: np.ndarray          # (2 P,) int
     node_thread_sign: np.ndarray     # (2 P,) +1 where the node is the thread's i, -1 its j
@@ -146,6 +147,64 @@ class Work(NamedTuple):
     thread_vector: np.ndarray        # (P, 3) T e per thread (parallel thread forces)
     thread_power: np.ndarray         # (P,)
 
+
+
+# the damping sub-flow (damping.py) splits the nodes, by index, into this many parts and runs
+# each stage part by part, on all cores with integrator.parallel; a fixed number, so that the
+# result does not depend on the machine
+DAMPING_PARTS = 4
+
+
+class Damping(NamedTuple):
+    """Scratch of the threads' damping sub-flow (damping.py): the stretched threads and the
+    nodes they pull, part by part. Empty for the steppers without the sub-flow."""
+    buf: np.ndarray             # (5, N, 3) the stages, by the sub-flow's node numbering
+    node_part: np.ndarray       # (N,) int: i PARTS // N, the part of node i
+    inv_node_mass: np.ndarray   # (N,) 1 / m_i
+    thread_class: np.ndarray    # (P + B,) int: the threads by class, part k's own threads
+    #                             (class 2 k), then those it shares (2 k + 1; B threads across
+    #                             two parts are in both)
+    class_start: np.ndarray     # (2 PARTS + 1,) int: where each class begins in thread_class
+    geometry: np.ndarray        # (P, 5) by thread: e (i to j), beta k, clip k (l - l0)
+    taut: np.ndarray            # (P,) int8: 1 where the thread is stretched
+    rows: np.ndarray            # (P + B, 5) the stretched threads' geometry, by class from
+    #                             class_start[c] to class_end[c]
+    row_nodes: np.ndarray       # (P + B, 2) int: their two nodes, in the sub-flow's numbers
+    row_thread: np.ndarray      # (P + B,) int: their threads
+    class_end: np.ndarray       # (2 PARTS,) int
+    node: np.ndarray            # (N,) int: the node of each of the sub-flow's numbers
+    place: np.ndarray           # (N,) int: each node's number in the sub-flow, -1 if none
+    node_count: np.ndarray      # (PARTS,) int: part k's nodes are numbered from
+    #                             ceil(k N / PARTS) (the first index i with i PARTS // N = k),
+    #                             this many
+    inv_mass: np.ndarray        # (N,) 1 / m by the sub-flow's numbering
+    part_rho: np.ndarray        # (PARTS,) the bound of the spectral radius on each part
+    start_stretch: np.ndarray   # (P,) every thread's stretch at the start of the step
+
+
+def new_damping(node_mass: np.ndarray, thread_i: np.ndarray, thread_j: np.ndarray) -> Damping:
+    """The scratch for a net of nodes of these masses and these threads, with its parts: node
+    ``i`` is in part ``i PARTS // N``."""
+    n, p = len(node_mass), len(thread_i)
+    node_part = np.arange(n, dtype=np.int64) * DAMPING_PARTS // max(n, 1)
+    part_i = node_part[thread_i] if p else np.zeros(0, np.int64)
+    part_j = node_part[thread_j] if p else np.zeros(0, np.int64)
+    own = part_i == part_j
+    threads = np.arange(p, dtype=np.int64)
+    by_class = [c for k in range(DAMPING_PARTS)
+                for c in (threads[own & (part_i == k)],
+                          threads[~own & ((part_i == k) | (part_j == k))])]
+    thread_class = np.concatenate(by_class) if p else np.zeros(0, np.int64)
+    class_start = np.concatenate([[0], np.cumsum([len(c) for c in by_class])]).astype(np.int64)
+    b = len(thread_class)
+    return Damping(np.zeros((5, n, 3)), node_part, 1.0 / np.asarray(node_mass, float),
+                   thread_class, class_start,
+                   np.zeros((p, 5)), np.zeros(p, np.int8), np.zeros((b, 5)),
+                   np.zeros((b, 2), np.int64), np.zeros(b, np.int64),
+                   np.zeros(2 * DAMPING_PARTS, np.int64),
+                   np.zeros(n, np.int64), np.zeros(n, np.int64),
+                   np.zeros(DAMPING_PARTS, np.int64), np.zeros(n), np.zeros(DAMPING_PARTS),
+                   np.zeros(p))
 
 # Work.scalars
 SCALAR_NEW_RATIO = 0        # deepest not-yet-registered contact, delta / R
