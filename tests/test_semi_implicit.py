@@ -175,10 +175,10 @@ def test_capture_with_friction_balances_energy_and_bounds_friction(tmp_path):
     """The paper's capture with the damped bristle, 2.3 s (first contact 1.82 s): the first
     contact within 1 ms of dopri5's 1.8225 s (measured 1.8227 s; the snaps before it make it
     chaotic: a step 1e-9 longer or shorter gives 1.8225 or 1.8232 s); through the impacts,
-    from 1.82 s on, the energy balance moves by less than 2.5e-3 of the initial energy (measured 1.3e-3, and
-    1.6e-3 without friction: the friction's impulses book what they remove; the deployment
-    before has the step's own 1e-2, test_deployment_energy_balance_is_second_order); and
-    |F_t| <= mu F_n at every sample."""
+    from 1.82 s on, the energy balance moves by less than 2.5e-3 of the initial energy
+    (measured 1.3e-3, and 1.6e-3 without friction: the friction's impulses book what they
+    remove; the deployment before has the step's own 1e-2,
+    test_deployment_energy_balance_is_second_order); and |F_t| <= mu F_n at every sample."""
     r = tethernet.run("capture", overrides={**SEMI, "duration": 2.3,
                                             "contact.friction": "bristle"}, out=tmp_path)
     assert r.status == "complete"

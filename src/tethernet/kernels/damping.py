@@ -22,6 +22,13 @@ positions) and only removes kinetic energy: that loss is the threads' dissipated
 booked exactly. A thread that snaps taut inside a step is damped only after the snap
 (:func:`prepare`).
 
+Only the nodes that a stretched thread pulls change in ``D``; the stages hold those alone. The
+nodes are split by index into ``state.DAMPING_PARTS`` parts (a net's neighbours mostly share
+one); each part numbers its own pulled nodes and sums, on them, its own threads and its ends
+of the threads it shares with another part. So the parts run on all cores with no race
+(``integrator.parallel``), and the sums' order, hence the result bit for bit, is fixed by the
+parts, not by the cores.
+
 What splitting cannot do (docs/notes.md): an overdamped thread's slow relaxation, a balance of
 its elastic and damping forces, comes out right only where ``h beta k / m`` is small, so the
 threads' tensions at snaps are not dopri5's.
