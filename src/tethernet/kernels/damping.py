@@ -132,6 +132,13 @@ def _first_number(part, n):
 
 
 @kernel(inline="always")
+def _numbers(part, node_count, n):
+    """``(lo, hi)``: the sub-flow's numbers in use for part ``part``'s pulled nodes."""
+    lo = _first_number(part, n)
+    return lo, lo + node_count[part]
+
+
+@kernel(inline="always")
 def _number(node, place, number_node, inv_mass, next_number):
     """The sub-flow's number of ``node``, given at its first appearance (``next_number``,
     then the next one); returns ``(number, next_number)``. ``inv_mass`` sums ``beta k`` until
@@ -314,8 +321,7 @@ def _stage_part(part, first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nod
     ``buf[b]``; otherwise ``Y_j`` from ``F(Y_(j-1))`` (``Y_(j-1)`` in ``buf[a]``) over
     ``Y_(j-2)`` in ``buf[b]``. ``buf[0]`` holds ``Y_0``, ``buf[2]`` the forces (zero between
     stages). Reads ``buf[a]`` of other parts' nodes, writes only its own."""
-    lo = _first_number(part, inv_mass.shape[0])
-    hi = lo + node_count[part]
+    lo, hi = _numbers(part, node_count, inv_mass.shape[0])
     y0 = buf[0]
     f0 = buf[1]
     fj = buf[2]
@@ -406,8 +412,8 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
     w0, w1, _ = rkc_parameters(s)
     y0 = d.buf[0]
     for part in range(DAMPING_PARTS):
-        lo = _first_number(part, n)
-        for i in range(lo, lo + d.node_count[part]):
+        lo, hi = _numbers(part, d.node_count, n)
+        for i in range(lo, hi):
             for c in range(3):
                 y0[i, c] = vel[d.node[i], c]
     for _ in range(pieces):
@@ -437,15 +443,15 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
             a, b = b, a
             b_jm2, b_jm1 = b_jm1, b_j
         for part in range(DAMPING_PARTS):
-            lo = _first_number(part, n)
-            for i in range(lo, lo + d.node_count[part]):
+            lo, hi = _numbers(part, d.node_count, n)
+            for i in range(lo, hi):
                 for c in range(3):
                     y0[i, c] = d.buf[a, i, c]
     # the kinetic energy removed, 1/2 m (v0 - v1).(v0 + v1) on the nodes that changed
     removed = 0.0
     for part in range(DAMPING_PARTS):
-        lo = _first_number(part, n)
-        for i in range(lo, lo + d.node_count[part]):
+        lo, hi = _numbers(part, d.node_count, n)
+        for i in range(lo, hi):
             node = d.node[i]
             dot = 0.0
             for c in range(3):

@@ -30,10 +30,10 @@ from .memory import OK, PAIR_OVERFLOW, active_contact_count, refresh_candidates,
 from .rhs import rhs, rhs_inline, rhs_without_friction
 from .semi_implicit import integrate_fixed
 from .state import (  # noqa: F401 (the status codes and counters are read as dopri.X)
-                    ACCEPTED, Damping, BUFFER_FULL, DAMPING_EVALUATIONS, DONE, INT_NEW_A, INT_NEW_B,
+                    ACCEPTED, BUFFER_FULL, DAMPING_EVALUATIONS, DONE, INT_NEW_A, INT_NEW_B,
                     INT_NEW_KIND, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, ONSET_RETRIES, REJECTED,
                     RHS_EVALUATIONS, SAMPLE_EVALUATIONS, SCALAR_CONTACT_ENERGY,
-                    SCALAR_NEW_RATIO, STEP_COLLAPSE, THREAD_SNAPS)
+                    SCALAR_NEW_RATIO, STEP_COLLAPSE, THREAD_SNAPS, Damping)
 from .threads import (count_snaps, hold_thread_force_peak, thread_elastic_energy,
                       thread_force_on_nodes)
 
