@@ -36,6 +36,7 @@ threads' tensions at snaps are not dopri5's.
 
 import math
 
+import numpy as np
 from numba import prange
 
 from . import kernel
@@ -148,7 +149,7 @@ def _number(node, place, number_node, inv_mass, next_number):
         a = next_number
         place[node] = a
         number_node[a] = node
-        inv_mass[a] = 0.0
+        inv_mass[a, 0] = 0.0
         next_number += 1
     return a, next_number
 
@@ -162,7 +163,7 @@ def _gather_part(part, thread_i, thread_j, thread_class, class_start, taut, geom
     nodes in the sub-flow's numbers), from ``class_start[c]`` to ``class_end[c]``; the part's
     nodes that they pull, the only ones whose velocities ``D`` changes, numbered in order of
     first appearance from the part's first number (``place``, ``number_node``,
-    ``node_count``); ``inv_mass = 1 / m`` by the numbers, and ``part_rho = max_i 2 sum_p
+    ``node_count``); ``inv_mass = 1 / m`` by the numbers (per component), and ``part_rho = max_i 2 sum_p
     beta k_p / m_i`` over the part's nodes. A shared thread's other end is numbered by its
     own part: :func:`prepare` fills it in after every part is done."""
     n = place.shape[0]
@@ -187,18 +188,19 @@ def _gather_part(part, thread_i, thread_j, thread_class, class_start, taut, geom
             j = thread_j[p]
             if c == 2 * part or node_part[i] == part:
                 a, next_number = _number(i, place, number_node, inv_mass, next_number)
-                inv_mass[a] += rate
+                inv_mass[a, 0] += rate
                 row_nodes[q, 0] = a
             if c == 2 * part or node_part[j] == part:
                 b, next_number = _number(j, place, number_node, inv_mass, next_number)
-                inv_mass[b] += rate
+                inv_mass[b, 0] += rate
                 row_nodes[q, 1] = b
     node_count[part] = next_number - lo
     rho = 0.0
     for a in range(lo, next_number):
         inv_m = inv_node_mass[number_node[a]]
-        rho = max(rho, 2.0 * inv_mass[a] * inv_m)
-        inv_mass[a] = inv_m
+        rho = max(rho, 2.0 * inv_mass[a, 0] * inv_m)
+        for c in range(3):
+            inv_mass[a, c] = inv_m
     part_rho[part] = rho
 
 
@@ -262,15 +264,18 @@ def prepare_parallel(pos, tail, head, ended, thread_i, thread_j, rest_length, st
 def run_prepare(parallel, tail, head, ended, pos, sys, d):
     """:func:`prepare` or :func:`prepare_parallel` on the scratch ``d`` (numba's parallel
     loops are given arrays: a named tuple's arrays written inside them are not written
-    back)."""
+    back). The threads' nodes go in as unsigned views, so that indexing with them needs no
+    test for a negative index (:func:`_part_forces`)."""
+    thread_i = sys.thread_i.view(np.uint64)
+    thread_j = sys.thread_j.view(np.uint64)
     if parallel:
-        return prepare_parallel(pos, tail, head, ended, sys.thread_i, sys.thread_j,
+        return prepare_parallel(pos, tail, head, ended, thread_i, thread_j,
                                 sys.thread_rest_length, sys.thread_stiffness, sys.beta,
                                 d.geometry, d.taut, d.start_stretch, d.thread_class,
                                 d.class_start, d.place, d.node, d.node_count, d.node_part,
                                 d.inv_node_mass, d.rows, d.row_nodes, d.row_thread,
                                 d.class_end, d.inv_mass, d.part_rho)
-    return prepare(pos, tail, head, ended, sys.thread_i, sys.thread_j, sys.thread_rest_length,
+    return prepare(pos, tail, head, ended, thread_i, thread_j, sys.thread_rest_length,
                    sys.thread_stiffness, sys.beta, d.geometry, d.taut, d.start_stretch,
                    d.thread_class, d.class_start, d.place, d.node, d.node_count, d.node_part,
                    d.inv_node_mass, d.rows, d.row_nodes, d.row_thread, d.class_end,
@@ -293,24 +298,31 @@ def _part_forces(part, vel, out, rows, row_nodes, class_start, class_end, node_p
     """``out += sum_p d_p (+e_p on i, -e_p on j)`` on part ``part``'s nodes, for the
     velocities ``vel`` (the sub-flow's numbering): its own threads, and its ends of the
     threads it shares with another part (each computed by both). A node's number is in its
-    part's range of indices, so ``node_part`` tells a number's part too."""
-    for q in range(class_start[2 * part], class_end[2 * part]):
-        i = row_nodes[q, 0]
-        j = row_nodes[q, 1]
-        fx, fy, fz = _thread_damping(vel, rows, q, i, j)
-        add_pair_force(out, i, j, fx, fy, fz)
-    for q in range(class_start[2 * part + 1], class_end[2 * part + 1]):
-        i = row_nodes[q, 0]
-        j = row_nodes[q, 1]
-        fx, fy, fz = _thread_damping(vel, rows, q, i, j)
-        if node_part[i] == part:
-            out[i, 0] += fx
-            out[i, 1] += fy
-            out[i, 2] += fz
-        else:
-            out[j, 0] -= fx
-            out[j, 1] -= fy
-            out[j, 2] -= fz
+    part's range of indices, so ``node_part`` tells a number's part too.
+
+    The rows are walked from 0 in views of their class and the node numbers are unsigned:
+    numba then leaves out its test for a negative index (which wraps around) at every access
+    (numba/numba#929), which made the loop half as fast again."""
+    for c in range(2 * part, 2 * part + 2):
+        start = class_start[c]
+        stop = class_end[c]
+        own = c == 2 * part
+        class_rows = rows[start:stop]
+        class_nodes = row_nodes[start:stop]
+        for q in range(stop - start):
+            i = class_nodes[q, 0]
+            j = class_nodes[q, 1]
+            fx, fy, fz = _thread_damping(vel, class_rows, q, i, j)
+            if own:
+                add_pair_force(out, i, j, fx, fy, fz)
+            elif node_part[i] == part:
+                out[i, 0] += fx
+                out[i, 1] += fy
+                out[i, 2] += fz
+            else:
+                out[j, 0] -= fx
+                out[j, 1] -= fy
+                out[j, 2] -= fz
 
 
 @kernel(inline="always")
@@ -320,31 +332,31 @@ def _stage_part(part, first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nod
     ``first``: ``F_0 = F(Y_0)`` into ``buf[1]``, ``Y_1`` into ``buf[a]`` and ``Y_0`` into
     ``buf[b]``; otherwise ``Y_j`` from ``F(Y_(j-1))`` (``Y_(j-1)`` in ``buf[a]``) over
     ``Y_(j-2)`` in ``buf[b]``. ``buf[0]`` holds ``Y_0``, ``buf[2]`` the forces (zero between
-    stages). Reads ``buf[a]`` of other parts' nodes, writes only its own."""
+    stages). Reads ``buf[a]`` of other parts' nodes, writes only its own, through flat views
+    of them walked from 0 (no negative-index tests, :func:`_part_forces`)."""
     lo, hi = _numbers(part, node_count, inv_mass.shape[0])
-    y0 = buf[0]
-    f0 = buf[1]
-    fj = buf[2]
+    m = 3 * (hi - lo)
+    y0 = buf[0, lo:hi].reshape(m)
+    f0 = buf[1, lo:hi].reshape(m)
+    fj = buf[2, lo:hi].reshape(m)
+    ya = buf[a, lo:hi].reshape(m)
+    yb = buf[b, lo:hi].reshape(m)
+    inv_m = inv_mass[lo:hi].reshape(m)
     if first:
-        for i in range(lo, hi):
-            for c in range(3):
-                f0[i, c] = 0.0
-                fj[i, c] = 0.0
-        _part_forces(part, y0, f0, rows, row_nodes, class_start, class_end, node_part)
-        for i in range(lo, hi):
-            inv_m = inv_mass[i]
-            for c in range(3):
-                f0[i, c] *= inv_m
-                buf[a, i, c] = y0[i, c] + mut * h * f0[i, c]
-                buf[b, i, c] = y0[i, c]
+        for k in range(m):
+            f0[k] = 0.0
+            fj[k] = 0.0
+        _part_forces(part, buf[0], buf[1], rows, row_nodes, class_start, class_end, node_part)
+        for k in range(m):
+            f0[k] *= inv_m[k]
+            ya[k] = y0[k] + mut * h * f0[k]
+            yb[k] = y0[k]
         return
-    _part_forces(part, buf[a], fj, rows, row_nodes, class_start, class_end, node_part)
-    for i in range(lo, hi):
-        inv_m = inv_mass[i]
-        for c in range(3):
-            buf[b, i, c] = (keep * y0[i, c] + mu * buf[a, i, c] + nu * buf[b, i, c]
-                            + h * (mut * (fj[i, c] * inv_m) + gam * f0[i, c]))
-            fj[i, c] = 0.0
+    _part_forces(part, buf[a], buf[2], rows, row_nodes, class_start, class_end, node_part)
+    for k in range(m):
+        yb[k] = (keep * y0[k] + mu * ya[k] + nu * yb[k]
+                 + h * (mut * (fj[k] * inv_m[k]) + gam * f0[k]))
+        fj[k] = 0.0
 
 
 @kernel
@@ -413,9 +425,11 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
     y0 = d.buf[0]
     for part in range(DAMPING_PARTS):
         lo, hi = _numbers(part, d.node_count, n)
-        for i in range(lo, hi):
+        nodes = d.node[lo:hi]
+        part_y0 = y0[lo:hi]
+        for q in range(hi - lo):
             for c in range(3):
-                y0[i, c] = vel[d.node[i], c]
+                part_y0[q, c] = vel[nodes[q], c]
     for _ in range(pieces):
         # b_j from T_j(w0), T_j'(w0), T_j''(w0), carried along the stages
         _, d2, e2 = _chebyshev(2, w0)
@@ -444,19 +458,23 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
             b_jm2, b_jm1 = b_jm1, b_j
         for part in range(DAMPING_PARTS):
             lo, hi = _numbers(part, d.node_count, n)
-            for i in range(lo, hi):
+            part_y0 = y0[lo:hi]
+            part_end = d.buf[a, lo:hi]
+            for q in range(hi - lo):
                 for c in range(3):
-                    y0[i, c] = d.buf[a, i, c]
+                    part_y0[q, c] = part_end[q, c]
     # the kinetic energy removed, 1/2 m (v0 - v1).(v0 + v1) on the nodes that changed
     removed = 0.0
     for part in range(DAMPING_PARTS):
         lo, hi = _numbers(part, d.node_count, n)
-        for i in range(lo, hi):
-            node = d.node[i]
+        nodes = d.node[lo:hi]
+        part_y0 = y0[lo:hi]
+        for q in range(hi - lo):
+            node = nodes[q]
             dot = 0.0
             for c in range(3):
-                dot += (vel[node, c] - y0[i, c]) * (vel[node, c] + y0[i, c])
-                vel[node, c] = y0[i, c]
+                dot += (vel[node, c] - part_y0[q, c]) * (vel[node, c] + part_y0[q, c])
+                vel[node, c] = part_y0[q, c]
             removed += 0.5 * sys.node_mass[node] * dot
     y[energy_at] += removed
     return evaluations

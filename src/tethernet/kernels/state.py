@@ -169,7 +169,8 @@ class Damping(NamedTuple):
     taut: np.ndarray            # (P,) int8: 1 where the thread is stretched
     rows: np.ndarray            # (P + B, 5) the stretched threads' geometry, by class from
     #                             class_start[c] to class_end[c]
-    row_nodes: np.ndarray       # (P + B, 2) int: their two nodes, in the sub-flow's numbers
+    row_nodes: np.ndarray       # (P + B, 2) uint32: their two nodes, in the sub-flow's numbers
+    #                             (unsigned: numba then tests no index for being negative)
     row_thread: np.ndarray      # (P + B,) int: their threads
     class_end: np.ndarray       # (2 PARTS,) int
     node: np.ndarray            # (N,) int: the node of each of the sub-flow's numbers
@@ -177,7 +178,7 @@ class Damping(NamedTuple):
     node_count: np.ndarray      # (PARTS,) int: part k's nodes are numbered from
     #                             ceil(k N / PARTS) (the first index i with i PARTS // N = k),
     #                             this many
-    inv_mass: np.ndarray        # (N,) 1 / m by the sub-flow's numbering
+    inv_mass: np.ndarray        # (N, 3) 1 / m by the sub-flow's numbering, once per component
     part_rho: np.ndarray        # (PARTS,) the bound of the spectral radius on each part
     start_stretch: np.ndarray   # (P,) every thread's stretch at the start of the step
 
@@ -194,16 +195,16 @@ def new_damping(node_mass: np.ndarray, thread_i: np.ndarray, thread_j: np.ndarra
     by_class = [c for k in range(DAMPING_PARTS)
                 for c in (threads[own & (part_i == k)],
                           threads[~own & ((part_i == k) | (part_j == k))])]
-    thread_class = np.concatenate(by_class) if p else np.zeros(0, np.int64)
+    thread_class = (np.concatenate(by_class) if p else np.zeros(0)).astype(np.uint32)
     class_start = np.concatenate([[0], np.cumsum([len(c) for c in by_class])]).astype(np.int64)
     b = len(thread_class)
     return Damping(np.zeros((5, n, 3)), node_part, 1.0 / np.asarray(node_mass, float),
                    thread_class, class_start,
                    np.zeros((p, 5)), np.zeros(p, np.int8), np.zeros((b, 5)),
-                   np.zeros((b, 2), np.int64), np.zeros(b, np.int64),
+                   np.zeros((b, 2), np.uint32), np.zeros(b, np.uint32),
                    np.zeros(2 * DAMPING_PARTS, np.int64),
-                   np.zeros(n, np.int64), np.zeros(n, np.int64),
-                   np.zeros(DAMPING_PARTS, np.int64), np.zeros(n), np.zeros(DAMPING_PARTS),
+                   np.zeros(n, np.uint32), np.zeros(n, np.int64),
+                   np.zeros(DAMPING_PARTS, np.int64), np.zeros((n, 3)), np.zeros(DAMPING_PARTS),
                    np.zeros(p))
 
 # Work.scalars
