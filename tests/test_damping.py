@@ -11,9 +11,9 @@ from numpy.polynomial import chebyshev
 
 import tethernet
 from tethernet.kernels import damping
-from tethernet.kernels.state import energy_offset, new_damping
+from tethernet.kernels.state import energy_offset, net_parts, new_damping
 from tethernet.model.scenario import ScenarioError
-from tethernet.model.system import assemble, node_threads
+from tethernet.model.system import assemble
 from tethernet.runner import new_stepper
 
 
@@ -38,9 +38,9 @@ def _two_nodes(stretch=1e-3, v_rel=0.3, beta=5.5504e-4, k=2.1991e5, m=(0.01, 0.0
     model = assemble(s)
     sys = model.system._replace(
         node_count=2, node_mass=np.array(m, float), node_radius=np.full(2, 0.01),
-        thread_i=np.array([0]), thread_j=np.array([1]), thread_rest_length=np.array([1.0]),
-        thread_stiffness=np.array([k]), beta=beta, slots_per_node=0,
-        **node_threads(2, np.array([0]), np.array([1])))
+        thread_i=np.array([0], np.uint32), thread_j=np.array([1], np.uint32),
+        thread_rest_length=np.array([1.0]), thread_stiffness=np.array([k]), beta=beta,
+        slots_per_node=0, **net_parts(2, np.array([0]), np.array([1])))
     y = np.zeros(6 * 2 + 4)
     y[3] = 1.0 + stretch
     y[6:9] = [0.0, 0.1, 0.0]
@@ -48,10 +48,14 @@ def _two_nodes(stretch=1e-3, v_rel=0.3, beta=5.5504e-4, k=2.1991e5, m=(0.01, 0.0
     return sys, y
 
 
+def _scratch(sys):
+    return new_damping(sys.node_mass, len(sys.thread_i), len(sys.thread_class))
+
+
 def _substep(sys, y, tau):
     n = sys.node_count
     return damping.damping_substep(0.0, tau, 0.0, y, energy_offset(n, sys.slots_per_node), sys,
-                                   new_damping(sys.node_mass, sys.thread_i, sys.thread_j))
+                                   _scratch(sys))
 
 
 @pytest.mark.parametrize("s", [2, 3, 7, 20, 60])
@@ -207,7 +211,7 @@ def test_parts_give_the_forces_of_all_threads_at_once():
     pulled[sys.thread_j[stretch > 0]] = True
     scale = np.abs(expected).max()
     for parallel in (False, True):
-        scratch = new_damping(sys.node_mass, sys.thread_i, sys.thread_j)
+        scratch = _scratch(sys)
         rows, _ = damping.run_prepare(parallel, 0.0, 1e-6, 0.0, pos, sys, scratch)
         assert rows >= np.count_nonzero(stretch > 0)
         numbers = np.concatenate([
@@ -216,7 +220,7 @@ def test_parts_give_the_forces_of_all_threads_at_once():
         nodes = scratch.node[numbers]
         np.testing.assert_array_equal(np.sort(nodes), np.flatnonzero(pulled))
         scratch.buf[0, numbers] = vel[nodes]
-        damping.run_stage(parallel, True, scratch, 3, 4, 1e-6, 0.0, 0.0, 0.0, 1.0, 0.0)
+        damping.run_stage(parallel, True, sys, scratch, 3, 4, 1e-6, 0.0, 0.0, 0.0, 1.0, 0.0)
         np.testing.assert_allclose(scratch.buf[1, numbers], expected[nodes], rtol=0,
                                    atol=1e-12 * scale)
         np.testing.assert_array_equal(np.abs(expected[~pulled]), 0.0)

@@ -120,7 +120,8 @@ def test_adds_to_existing_forces():
 
 
 def test_parallel_thread_forces_match_serial():
-    """Issue 5: the race-free parallel thread forces (per thread, then a per-node gather) are
+    """Issue 5: the race-free parallel thread forces (part by part, each part summing on its own
+    nodes only: its threads, and its ends of the threads it shares with another part) are
     the serial kernel's to rounding, on a randomly crumpled 41 x 41 net (3 284 threads) with
     random velocities: forces, tensions and dissipated power. The 81 x 81 net is past the
     threshold with ``integrator.parallel``; the paper's net never is."""

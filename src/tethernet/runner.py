@@ -71,8 +71,8 @@ def new_stepper(model: Model) -> dopri.Stepper:
                          s.contact_resolution])
     # the damping sub-flow's scratch (dopri5-rkc, semi-implicit), empty for the others
     split = model.system.damping_split
-    damp = new_damping(*((model.system.node_mass, model.net.thread_i, model.net.thread_j)
-                         if split else ((), (), ())))
+    damp = new_damping(*((model.system.node_mass, model.net.thread_count,
+                          len(model.system.thread_class)) if split else ((), 0, 0)))
     base = n if model.scenario.integrator.method == "dopri5-rkc" else 0
     clock = np.array([0.0, h, 0.0])
     return dopri.Stepper(np.zeros((7, n)), np.zeros(n), np.zeros(n), np.zeros(n),

@@ -23,7 +23,7 @@ booked exactly. A thread that snaps taut inside a step is damped only after the 
 (:func:`prepare`).
 
 Only the nodes that a stretched thread pulls change in ``D``; the stages hold those alone. The
-nodes are split by index into ``state.DAMPING_PARTS`` parts (a net's neighbours mostly share
+nodes are split by index into ``state.NET_PARTS`` parts (a net's neighbours mostly share
 one); each part numbers its own pulled nodes and sums, on them, its own threads and its ends
 of the threads it shares with another part. So the parts run on all cores with no race
 (``integrator.parallel``), and the sums' order, hence the result bit for bit, is fixed by the
@@ -36,11 +36,10 @@ threads' tensions at snaps are not dopri5's.
 
 import math
 
-import numpy as np
 from numba import prange
 
 from . import kernel
-from .state import DAMPING_EVALUATIONS, DAMPING_PARTS
+from .state import DAMPING_EVALUATIONS, NET_PARTS
 from .threads import add_pair_force, thread_geometry
 
 # the damping parameter epsilon of the Chebyshev polynomial: w0 = 1 + epsilon / s^2.
@@ -129,7 +128,7 @@ def _measure_thread(p, pos, tail, head, ended, thread_i, thread_j, rest_length, 
 def _first_number(part, n):
     """The first of part ``part``'s numbers: ``ceil(part N / PARTS)``, the first node index
     ``i`` with ``i PARTS // N == part``."""
-    return (part * n + DAMPING_PARTS - 1) // DAMPING_PARTS
+    return (part * n + NET_PARTS - 1) // NET_PARTS
 
 
 @kernel(inline="always")
@@ -163,8 +162,8 @@ def _gather_part(part, thread_i, thread_j, thread_class, class_start, taut, geom
     nodes in the sub-flow's numbers), from ``class_start[c]`` to ``class_end[c]``; the part's
     nodes that they pull, the only ones whose velocities ``D`` changes, numbered in order of
     first appearance from the part's first number (``place``, ``number_node``,
-    ``node_count``); ``inv_mass = 1 / m`` by the numbers (per component), and ``part_rho = max_i 2 sum_p
-    beta k_p / m_i`` over the part's nodes. A shared thread's other end is numbered by its
+    ``node_count``); ``inv_mass = 1 / m`` by the numbers (per component), and ``part_rho =
+    max_i 2 sum_p beta k_p / m_i`` over the part's nodes. A shared thread's other end is numbered by its
     own part: :func:`prepare` fills it in after every part is done."""
     n = place.shape[0]
     lo = _first_number(part, n)
@@ -212,7 +211,7 @@ def _finish_prepare(thread_i, thread_j, class_start, class_end, place, row_nodes
     two) and the block Gershgorin bound ``rho`` of the damping's spectral radius."""
     count = 0
     rho = 0.0
-    for part in range(DAMPING_PARTS):
+    for part in range(NET_PARTS):
         count += class_end[2 * part] - class_start[2 * part]
         count += class_end[2 * part + 1] - class_start[2 * part + 1]
         for q in range(class_start[2 * part + 1], class_end[2 * part + 1]):
@@ -234,7 +233,7 @@ def prepare(pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness, 
     for p in range(thread_i.shape[0]):
         _measure_thread(p, pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness,
                         beta, geometry, taut, start_stretch)
-    for part in range(DAMPING_PARTS):
+    for part in range(NET_PARTS):
         _gather_part(part, thread_i, thread_j, thread_class, class_start, taut, geometry, place,
                      number_node, node_count, node_part, inv_node_mass, rows, row_nodes,
                      row_thread, class_end, inv_mass, part_rho)
@@ -252,7 +251,7 @@ def prepare_parallel(pos, tail, head, ended, thread_i, thread_j, rest_length, st
     for p in prange(thread_i.shape[0]):
         _measure_thread(p, pos, tail, head, ended, thread_i, thread_j, rest_length, stiffness,
                         beta, geometry, taut, start_stretch)
-    for part in prange(DAMPING_PARTS):
+    for part in prange(NET_PARTS):
         _gather_part(part, thread_i, thread_j, thread_class, class_start, taut, geometry, place,
                      number_node, node_count, node_part, inv_node_mass, rows, row_nodes,
                      row_thread, class_end, inv_mass, part_rho)
@@ -264,22 +263,19 @@ def prepare_parallel(pos, tail, head, ended, thread_i, thread_j, rest_length, st
 def run_prepare(parallel, tail, head, ended, pos, sys, d):
     """:func:`prepare` or :func:`prepare_parallel` on the scratch ``d`` (numba's parallel
     loops are given arrays: a named tuple's arrays written inside them are not written
-    back). The threads' nodes go in as unsigned views, so that indexing with them needs no
-    test for a negative index (:func:`_part_forces`)."""
-    thread_i = sys.thread_i.view(np.uint64)
-    thread_j = sys.thread_j.view(np.uint64)
+    back)."""
     if parallel:
-        return prepare_parallel(pos, tail, head, ended, thread_i, thread_j,
+        return prepare_parallel(pos, tail, head, ended, sys.thread_i, sys.thread_j,
                                 sys.thread_rest_length, sys.thread_stiffness, sys.beta,
-                                d.geometry, d.taut, d.start_stretch, d.thread_class,
-                                d.class_start, d.place, d.node, d.node_count, d.node_part,
+                                d.geometry, d.taut, d.start_stretch, sys.thread_class,
+                                sys.class_start, d.place, d.node, d.node_count, sys.node_part,
                                 d.inv_node_mass, d.rows, d.row_nodes, d.row_thread,
                                 d.class_end, d.inv_mass, d.part_rho)
-    return prepare(pos, tail, head, ended, thread_i, thread_j, sys.thread_rest_length,
+    return prepare(pos, tail, head, ended, sys.thread_i, sys.thread_j, sys.thread_rest_length,
                    sys.thread_stiffness, sys.beta, d.geometry, d.taut, d.start_stretch,
-                   d.thread_class, d.class_start, d.place, d.node, d.node_count, d.node_part,
-                   d.inv_node_mass, d.rows, d.row_nodes, d.row_thread, d.class_end,
-                   d.inv_mass, d.part_rho)
+                   sys.thread_class, sys.class_start, d.place, d.node, d.node_count,
+                   sys.node_part, d.inv_node_mass, d.rows, d.row_nodes, d.row_thread,
+                   d.class_end, d.inv_mass, d.part_rho)
 
 
 @kernel(inline="always")
@@ -363,7 +359,7 @@ def _stage_part(part, first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nod
 def stage(first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes, class_start, class_end,
           node_part, node_count, inv_mass):
     """:func:`_stage_part` for every part."""
-    for part in range(DAMPING_PARTS):
+    for part in range(NET_PARTS):
         _stage_part(part, first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes,
                     class_start, class_end, node_part, node_count, inv_mass)
 
@@ -372,20 +368,20 @@ def stage(first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes, class_st
 def stage_parallel(first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes, class_start,
                    class_end, node_part, node_count, inv_mass):
     """:func:`stage` on all cores, part by part: the same result, bit for bit."""
-    for part in prange(DAMPING_PARTS):
+    for part in prange(NET_PARTS):
         _stage_part(part, first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes,
                     class_start, class_end, node_part, node_count, inv_mass)
 
 
 @kernel
-def run_stage(parallel, first, d, a, b, h, keep, mu, nu, mut, gam):
-    """:func:`stage` or :func:`stage_parallel` on the scratch ``d``."""
+def run_stage(parallel, first, sys, d, a, b, h, keep, mu, nu, mut, gam):
+    """:func:`stage` or :func:`stage_parallel` on the scratch ``d`` (the parts of ``sys``)."""
     if parallel:
         stage_parallel(first, d.buf, a, b, h, keep, mu, nu, mut, gam, d.rows, d.row_nodes,
-                       d.class_start, d.class_end, d.node_part, d.node_count, d.inv_mass)
+                       sys.class_start, d.class_end, sys.node_part, d.node_count, d.inv_mass)
     else:
         stage(first, d.buf, a, b, h, keep, mu, nu, mut, gam, d.rows, d.row_nodes,
-              d.class_start, d.class_end, d.node_part, d.node_count, d.inv_mass)
+              sys.class_start, d.class_end, sys.node_part, d.node_count, d.inv_mass)
 
 
 @kernel
@@ -423,7 +419,7 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
     s = rkc_stages(h * rho)
     w0, w1, _ = rkc_parameters(s)
     y0 = d.buf[0]
-    for part in range(DAMPING_PARTS):
+    for part in range(NET_PARTS):
         lo, hi = _numbers(part, d.node_count, n)
         nodes = d.node[lo:hi]
         part_y0 = y0[lo:hi]
@@ -441,7 +437,7 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
         # Y_1 into buf[3]; Y_(j-1), Y_(j-2) alternate between buf[3] and buf[4]
         a = 3
         b = 4
-        run_stage(parallel, True, d, a, b, h, 0.0, 0.0, 0.0, b_jm1 * w1, 0.0)
+        run_stage(parallel, True, sys, d, a, b, h, 0.0, 0.0, 0.0, b_jm1 * w1, 0.0)
         evaluations += 1
         for j in range(2, s + 1):
             # now t_prev = T_(j-1)(w0), t_cur = T_j(w0)
@@ -452,11 +448,11 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
             nu = -b_j / b_jm2
             mut = 2.0 * b_j * w1 / b_jm1
             gam = -(1.0 - b_jm1 * t_prev) * mut
-            run_stage(parallel, False, d, a, b, h, 1.0 - mu - nu, mu, nu, mut, gam)
+            run_stage(parallel, False, sys, d, a, b, h, 1.0 - mu - nu, mu, nu, mut, gam)
             evaluations += 1
             a, b = b, a
             b_jm2, b_jm1 = b_jm1, b_j
-        for part in range(DAMPING_PARTS):
+        for part in range(NET_PARTS):
             lo, hi = _numbers(part, d.node_count, n)
             part_y0 = y0[lo:hi]
             part_end = d.buf[a, lo:hi]
@@ -465,7 +461,7 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
                     part_y0[q, c] = part_end[q, c]
     # the kinetic energy removed, 1/2 m (v0 - v1).(v0 + v1) on the nodes that changed
     removed = 0.0
-    for part in range(DAMPING_PARTS):
+    for part in range(NET_PARTS):
         lo, hi = _numbers(part, d.node_count, n)
         nodes = d.node[lo:hi]
         part_y0 = y0[lo:hi]

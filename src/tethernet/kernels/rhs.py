@@ -298,8 +298,8 @@ def equations_of_motion(t, y, dydt, sys, mem, work, friction):
     if sys.parallel_threads:
         p_thread = thread_forces_parallel(
             pos, vel, sys.thread_i, sys.thread_j, sys.thread_rest_length, sys.thread_stiffness,
-            beta, sys.node_thread_start, sys.node_thread, sys.node_thread_sign,
-            work.thread_vector, work.thread_power, force, work.tension)
+            beta, sys.thread_class, sys.class_start, sys.node_part, work.part_power, force,
+            work.tension)
     else:
         p_thread = thread_forces(pos, vel, sys.thread_i, sys.thread_j, sys.thread_rest_length,
                                  sys.thread_stiffness, beta, force, work.tension)

@@ -26,17 +26,19 @@ class System(NamedTuple):
     node_radius: np.ndarray          # (N,) m
     node_material: np.ndarray        # (N,) int index into the pair tables
     node_stiffness_factor: np.ndarray  # (N,) 0.1 for net nodes, 1 for corner masses
-    thread_i: np.ndarray             # (P,) int
-    thread_j: np.ndarray
+    thread_i: np.ndarray             # (P,) uint32 (unsigned: numba then tests no index made of
+    thread_j: np.ndarray             #   them for being negative, numba/numba#929)
     thread_rest_length: np.ndarray   # (P,) m
     thread_stiffness: np.ndarray     # (P,) N/m
     beta: float                      # s
     damping_split: int               # 1: the damping is a sub-flow of the stepper (dopri5-rkc)
     parallel_threads: int            # 1: thread forces and damping on all cores (threads.py,
     #                                  damping.py)
-    node_thread_start: np.ndarray    # (N + 1,) int: CSR of each node's threads
-    node_thread: np.ndarray          # (2 P,) int
-    node_thread_sign: np.ndarray     # (2 P,) +1 where the node is the thread's i, -1 its j
+    node_part: np.ndarray            # (N,) int: i PARTS // N, the part of node i (net_parts)
+    thread_class: np.ndarray         # (P + B,) uint32: the threads by class, part k's own
+    #                                  threads (class 2 k), then those it shares (2 k + 1; the
+    #                                  B threads across two parts are in both)
+    class_start: np.ndarray          # (2 PARTS + 1,) int: where each class begins
     gravity: np.ndarray              # (3,) m/s^2
     force_node: np.ndarray           # (M,) int
     force_value: np.ndarray          # (M, 3) N
@@ -144,36 +146,31 @@ class Work(NamedTuple):
     merge_new_key: np.ndarray        # (C,) int
     merge_seen: np.ndarray           # (C,) bool
     merge_float: np.ndarray          # (C, 6) scratch
-    thread_vector: np.ndarray        # (P, 3) T e per thread (parallel thread forces)
-    thread_power: np.ndarray         # (P,)
+    part_power: np.ndarray           # (PARTS,) the threads' power, part by part (threads.py)
 
 
 
-# the damping sub-flow (damping.py) splits the nodes, by index, into this many parts and runs
-# each stage part by part, on all cores with integrator.parallel; a fixed number, so that the
-# result does not depend on the machine
-DAMPING_PARTS = 4
+# the thread forces (threads.py) and the damping sub-flow (damping.py) split the nodes, by
+# index, into this many parts and sum part by part, on all cores with integrator.parallel; a
+# fixed number, so that the result does not depend on the machine
+NET_PARTS = 4
 
 
 class Damping(NamedTuple):
     """Scratch of the threads' damping sub-flow (damping.py): the stretched threads and the
-    nodes they pull, part by part. Empty for the steppers without the sub-flow."""
+    nodes they pull, part by part (``System.node_part``, ``thread_class``). Empty for the
+    steppers without the sub-flow."""
     buf: np.ndarray             # (5, N, 3) the stages, by the sub-flow's node numbering
-    node_part: np.ndarray       # (N,) int: i PARTS // N, the part of node i
     inv_node_mass: np.ndarray   # (N,) 1 / m_i
-    thread_class: np.ndarray    # (P + B,) int: the threads by class, part k's own threads
-    #                             (class 2 k), then those it shares (2 k + 1; B threads across
-    #                             two parts are in both)
-    class_start: np.ndarray     # (2 PARTS + 1,) int: where each class begins in thread_class
     geometry: np.ndarray        # (P, 5) by thread: e (i to j), beta k, clip k (l - l0)
     taut: np.ndarray            # (P,) int8: 1 where the thread is stretched
     rows: np.ndarray            # (P + B, 5) the stretched threads' geometry, by class from
     #                             class_start[c] to class_end[c]
     row_nodes: np.ndarray       # (P + B, 2) uint32: their two nodes, in the sub-flow's numbers
     #                             (unsigned: numba then tests no index for being negative)
-    row_thread: np.ndarray      # (P + B,) int: their threads
+    row_thread: np.ndarray      # (P + B,) uint32: their threads
     class_end: np.ndarray       # (2 PARTS,) int
-    node: np.ndarray            # (N,) int: the node of each of the sub-flow's numbers
+    node: np.ndarray            # (N,) uint32: the node of each of the sub-flow's numbers
     place: np.ndarray           # (N,) int: each node's number in the sub-flow, -1 if none
     node_count: np.ndarray      # (PARTS,) int: part k's nodes are numbered from
     #                             ceil(k N / PARTS) (the first index i with i PARTS // N = k),
@@ -183,29 +180,37 @@ class Damping(NamedTuple):
     start_stretch: np.ndarray   # (P,) every thread's stretch at the start of the step
 
 
-def new_damping(node_mass: np.ndarray, thread_i: np.ndarray, thread_j: np.ndarray) -> Damping:
-    """The scratch for a net of nodes of these masses and these threads, with its parts: node
-    ``i`` is in part ``i PARTS // N``."""
-    n, p = len(node_mass), len(thread_i)
-    node_part = np.arange(n, dtype=np.int64) * DAMPING_PARTS // max(n, 1)
+def net_parts(node_count: int, thread_i: np.ndarray, thread_j: np.ndarray) -> dict:
+    """The net's nodes split by index into ``NET_PARTS`` parts (node ``i`` in part ``i
+    PARTS // N``, so a net's neighbours mostly share one) and its threads by class, for the
+    race-free parallel loops over threads (threads.py, damping.py): ``node_part``,
+    ``thread_class`` and ``class_start`` (System)."""
+    n, p = node_count, len(thread_i)
+    node_part = np.arange(n, dtype=np.int64) * NET_PARTS // max(n, 1)
     part_i = node_part[thread_i] if p else np.zeros(0, np.int64)
     part_j = node_part[thread_j] if p else np.zeros(0, np.int64)
     own = part_i == part_j
     threads = np.arange(p, dtype=np.int64)
-    by_class = [c for k in range(DAMPING_PARTS)
+    by_class = [c for k in range(NET_PARTS)
                 for c in (threads[own & (part_i == k)],
                           threads[~own & ((part_i == k) | (part_j == k))])]
     thread_class = (np.concatenate(by_class) if p else np.zeros(0)).astype(np.uint32)
     class_start = np.concatenate([[0], np.cumsum([len(c) for c in by_class])]).astype(np.int64)
-    b = len(thread_class)
-    return Damping(np.zeros((5, n, 3)), node_part, 1.0 / np.asarray(node_mass, float),
-                   thread_class, class_start,
+    return {"node_part": node_part, "thread_class": thread_class, "class_start": class_start}
+
+
+def new_damping(node_mass: np.ndarray, thread_count: int, row_count: int) -> Damping:
+    """The scratch for a net of nodes of these masses, ``thread_count`` threads and
+    ``row_count`` threads by class (``len(System.thread_class)``)."""
+    n, p, b = len(node_mass), thread_count, row_count
+    return Damping(np.zeros((5, n, 3)), 1.0 / np.asarray(node_mass, float),
                    np.zeros((p, 5)), np.zeros(p, np.int8), np.zeros((b, 5)),
                    np.zeros((b, 2), np.uint32), np.zeros(b, np.uint32),
-                   np.zeros(2 * DAMPING_PARTS, np.int64),
+                   np.zeros(2 * NET_PARTS, np.int64),
                    np.zeros(n, np.uint32), np.zeros(n, np.int64),
-                   np.zeros(DAMPING_PARTS, np.int64), np.zeros((n, 3)), np.zeros(DAMPING_PARTS),
+                   np.zeros(NET_PARTS, np.int64), np.zeros((n, 3)), np.zeros(NET_PARTS),
                    np.zeros(p))
+
 
 # Work.scalars
 SCALAR_NEW_RATIO = 0        # deepest not-yet-registered contact, delta / R
@@ -283,4 +288,4 @@ def new_work(node_count: int, thread_count: int, slots_per_node: int,
         np.zeros(pair_capacity), np.zeros(8), np.zeros(8, np.int64),
         np.zeros(pair_capacity, np.int64), np.zeros(pair_capacity, np.int64),
         np.zeros(pair_capacity, np.int64), np.zeros(pair_capacity, np.bool_),
-        np.zeros((pair_capacity, 6)), np.zeros((thread_count, 3)), np.zeros(thread_count))
+        np.zeros((pair_capacity, 6)), np.zeros(NET_PARTS))

@@ -69,39 +69,54 @@ def thread_forces(pos, vel, thread_i, thread_j, rest_length, stiffness, beta, fo
     return power
 
 
+@kernel(inline="always")
+def _part_thread_forces(part, pos, vel, thread_i, thread_j, rest_length, stiffness, beta,
+                        thread_class, class_start, node_part, force, tension):
+    """:func:`thread_forces` of part ``part`` (``System.node_part``, ``thread_class``) on its
+    own nodes only: all of its own threads, and its ends of the threads it shares with another
+    part (each computed by both; the part of the thread's node i writes its tension and power).
+    Returns the part's power."""
+    power = 0.0
+    for c in range(2 * part, 2 * part + 2):
+        own = c == 2 * part
+        threads = thread_class[class_start[c]:class_start[c + 1]]
+        for q in range(threads.shape[0]):
+            p = threads[q]
+            i = thread_i[p]
+            j = thread_j[p]
+            t, ex, ey, ez, w = thread_law(pos, vel, i, j, rest_length[p], stiffness[p], beta)
+            if own:
+                tension[p] = t
+                power += w
+                if t != 0.0:
+                    add_pair_force(force, i, j, t * ex, t * ey, t * ez)
+            elif node_part[i] == part:
+                tension[p] = t
+                power += w
+                force[i, 0] += t * ex
+                force[i, 1] += t * ey
+                force[i, 2] += t * ez
+            else:
+                force[j, 0] -= t * ex
+                force[j, 1] -= t * ey
+                force[j, 2] -= t * ez
+    return power
+
+
 @kernel(parallel=True)
 def thread_forces_parallel(pos, vel, thread_i, thread_j, rest_length, stiffness, beta,
-                           node_thread_start, node_thread, node_thread_sign, thread_vector,
-                           thread_power, force, tension):
-    """:func:`thread_forces` on all cores, race-free: each thread's ``T e`` into
-    ``thread_vector`` (P, 3) in parallel, then each node gathers its threads (the CSR lists
-    ``node_thread[node_thread_start[i]:node_thread_start[i + 1]]``, signs +1 where the node is
-    the thread's i, -1 where it is its j) in parallel. The same forces as the serial kernel
-    to rounding (the sums run in another order)."""
-    for p in prange(thread_i.shape[0]):
-        t, ex, ey, ez, w = thread_law(pos, vel, thread_i[p], thread_j[p], rest_length[p],
-                                      stiffness[p], beta)
-        tension[p] = t
-        thread_power[p] = w
-        thread_vector[p, 0] = t * ex
-        thread_vector[p, 1] = t * ey
-        thread_vector[p, 2] = t * ez
-    for i in prange(force.shape[0]):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        for a in range(node_thread_start[i], node_thread_start[i + 1]):
-            q = node_thread[a]
-            sign = node_thread_sign[a]
-            fx += sign * thread_vector[q, 0]
-            fy += sign * thread_vector[q, 1]
-            fz += sign * thread_vector[q, 2]
-        force[i, 0] += fx
-        force[i, 1] += fy
-        force[i, 2] += fz
+                           thread_class, class_start, node_part, part_power, force, tension):
+    """:func:`thread_forces` on all cores, race-free: part by part
+    (:func:`_part_thread_forces`), each writing only its own nodes' forces. The same forces
+    as the serial kernel to rounding (the sums run in another order), and the same on any
+    machine (the parts are fixed)."""
+    for part in prange(part_power.shape[0]):
+        part_power[part] = _part_thread_forces(part, pos, vel, thread_i, thread_j, rest_length,
+                                               stiffness, beta, thread_class, class_start,
+                                               node_part, force, tension)
     power = 0.0
-    for p in range(thread_power.shape[0]):
-        power += thread_power[p]
+    for part in range(part_power.shape[0]):
+        power += part_power[part]
     return power
 
 

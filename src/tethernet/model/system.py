@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels import geometry, laws
-from ..kernels.state import (ENERGY_COUNT, System, bristle_offset, energy_offset, state_size)
+from ..kernels.state import (ENERGY_COUNT, System, bristle_offset, energy_offset, net_parts,
+                             state_size)
 from .materials import effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
 from .scenario import Scenario, ScenarioError
@@ -46,20 +47,6 @@ def _unit(v) -> np.ndarray:
 # idle cores, a whole right-hand side: 81 x 81 net, 12 964 threads, 165 -> 136 us; 41 x 41,
 # 3 284 threads, 39.8 -> 40.3 us; 21 x 21 slower)
 PARALLEL_THREADS_MIN = 8000
-
-
-def node_threads(node_count: int, thread_i: np.ndarray, thread_j: np.ndarray) -> dict:
-    """Each node's threads as CSR lists, for the parallel gather of the thread forces:
-    ``node_thread_start`` (N + 1), ``node_thread`` (2 P) and ``node_thread_sign`` (+1 where
-    the node is the thread's i, -1 where it is its j)."""
-    p = len(thread_i)
-    node = np.concatenate([thread_i, thread_j])
-    order = np.argsort(node, kind="stable")
-    start = np.zeros(node_count + 1, np.int64)
-    np.add.at(start, node + 1, 1)
-    return {"node_thread_start": np.cumsum(start),
-            "node_thread": np.concatenate([np.arange(p), np.arange(p)])[order].astype(np.int64),
-            "node_thread_sign": np.concatenate([np.ones(p), -np.ones(p)])[order]}
 
 
 def output_times(s: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -156,13 +143,13 @@ def assemble(s: Scenario, net: Net | None = None,
         node_count=int(n), slots_per_node=slots_per_node,
         node_mass=net.node_mass.copy(), node_radius=net.node_radius.copy(),
         node_material=node_material, node_stiffness_factor=factor.astype(float),
-        thread_i=net.thread_i.copy(), thread_j=net.thread_j.copy(),
+        thread_i=net.thread_i.astype(np.uint32), thread_j=net.thread_j.astype(np.uint32),
         thread_rest_length=net.thread_rest_length.copy(),
         thread_stiffness=net.thread_stiffness.copy(), beta=float(beta),
         damping_split=int(s.integrator.method in ("dopri5-rkc", "semi-implicit")),
         parallel_threads=int(s.integrator.parallel
                              and len(net.thread_i) >= PARALLEL_THREADS_MIN),
-        **node_threads(n, net.thread_i, net.thread_j),
+        **net_parts(n, net.thread_i, net.thread_j),
         gravity=np.asarray(s.environment.gravity, dtype=float),
         force_node=np.array([f.node - 1 for f in s.applied_forces], dtype=np.int64),
         force_value=np.array([f.force for f in s.applied_forces], dtype=float).reshape(m_forces, 3),
