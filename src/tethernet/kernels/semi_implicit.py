@@ -57,6 +57,8 @@ gives them.
 
 import math
 
+from numba import prange
+
 from . import kernel
 from .damping import damp_state
 from .geometry import displacement_limit
@@ -64,8 +66,8 @@ from .laws import (FRICTION_NONE, LINEAR, STICK_MARGIN, friction_mu, hysteresis_
                    tangential_law)
 from .memory import OK, active_contact_count, update_memory
 from .rhs import pair_hertz_stiffness, pair_linear_law, rhs_without_friction
-from .state import (ACCEPTED, DONE, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, RHS_EVALUATIONS,
-                    THREAD_SNAPS)
+from .state import (ACCEPTED, DONE, INT_PAIR_COUNT, LOG_FULL, NET_PARTS, NOT_FINITE,
+                    RHS_EVALUATIONS, THREAD_SNAPS)
 from .threads import count_snaps, hold_thread_force_peak
 
 
@@ -268,6 +270,61 @@ def nodes_finite(y, n):
     return (s0 + s1 + s2 + s3) == 0.0
 
 
+@kernel(inline="always")
+def _verlet_chunk(k, predict, y_new, y_cur, f, f_new, h, n):
+    """Chunk ``k`` of ``NET_PARTS`` of the 3 N positions and velocities, walked from 0 in
+    views (numba then tests no index for being negative). ``predict``: V's new positions
+    ``x_n + h v_n + h^2/2 a_n`` and predicted velocities ``v_n + h a_n``, and a copy of the
+    rest of the state (bristles, energies); otherwise V's velocities ``v_n + h/2 (a_n +
+    a_(n+1))``."""
+    m = 3 * n
+    lo = k * m // NET_PARTS
+    hi = (k + 1) * m // NET_PARTS
+    v = y_cur[m + lo: m + hi]
+    a = f[m + lo: m + hi]
+    v_new = y_new[m + lo: m + hi]
+    if predict:
+        x = y_cur[lo:hi]
+        x_new = y_new[lo:hi]
+        for c in range(hi - lo):
+            x_new[c] = x[c] + h * (v[c] + 0.5 * h * a[c])
+            v_new[c] = v[c] + h * a[c]
+        rest = y_new.shape[0] - 2 * m
+        rest_lo = 2 * m + k * rest // NET_PARTS
+        rest_hi = 2 * m + (k + 1) * rest // NET_PARTS
+        rest_new = y_new[rest_lo:rest_hi]
+        rest_cur = y_cur[rest_lo:rest_hi]
+        for c in range(rest_hi - rest_lo):
+            rest_new[c] = rest_cur[c]
+    else:
+        a_new = f_new[m + lo: m + hi]
+        for c in range(hi - lo):
+            v_new[c] = v[c] + 0.5 * h * (a[c] + a_new[c])
+
+
+@kernel
+def verlet(predict, y_new, y_cur, f, f_new, h, n):
+    """:func:`_verlet_chunk` for every chunk."""
+    for k in range(NET_PARTS):
+        _verlet_chunk(k, predict, y_new, y_cur, f, f_new, h, n)
+
+
+@kernel(parallel=True)
+def verlet_parallel(predict, y_new, y_cur, f, f_new, h, n):
+    """:func:`verlet` on all cores (the same values: each component on its own)."""
+    for k in prange(NET_PARTS):
+        _verlet_chunk(k, predict, y_new, y_cur, f, f_new, h, n)
+
+
+@kernel
+def run_verlet(parallel, predict, y_new, y_cur, f, f_new, h, n):
+    """:func:`verlet` or :func:`verlet_parallel` (``sys.parallel_threads``)."""
+    if parallel:
+        verlet_parallel(predict, y_new, y_cur, f, f_new, h, n)
+    else:
+        verlet(predict, y_new, y_cur, f, f_new, h, n)
+
+
 @kernel
 def _settle(y, y_cur, f_start, f_cur):
     """Leave the state in ``y`` and its rates in ``f_start`` (``st.k[0]``) where the stepper
@@ -295,6 +352,7 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
     contacts_possible = sys.debris_type.shape[0] > 0 or sys.self_contact
     friction = sys.debris_type.shape[0] > 0 and sys.friction_model != FRICTION_NONE
     split = sys.damping_split != 0
+    parallel = sys.parallel_threads != 0
     energy_at = 6 * n + 3 * n * sys.slots_per_node
     y_cur = y
     y_new = st.y_new
@@ -317,12 +375,7 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
             landing = True
         t_new = target if landing else t + h
         # V: the new positions, and the forces there at the predicted velocities
-        for c in range(3 * n):
-            y_new[c] = y_cur[c] + h * (y_cur[3 * n + c] + 0.5 * h * f[3 * n + c])
-        for c in range(3 * n, 6 * n):
-            y_new[c] = y_cur[c] + h * f[c]
-        for c in range(6 * n, n_state):
-            y_new[c] = y_cur[c]
+        run_verlet(parallel, True, y_new, y_cur, f, f_new, h, n)
         rhs_without_friction(t_new, y_new, f_new, sys, mem, work)
         st.counters[RHS_EVALUATIONS] += 1
         status, refresh = update_memory(t_new, t, y_new, sys, mem, work, st.fail, st.atol)
@@ -333,8 +386,7 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
             rhs_without_friction(t_new, y_new, f_new, sys, mem, work)
             st.counters[RHS_EVALUATIONS] += 1
         st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
-        for c in range(3 * n, 6 * n):
-            y_new[c] = y_cur[c] + 0.5 * h * (f[c] + f_new[c])
+        run_verlet(parallel, False, y_new, y_cur, f, f_new, h, n)
         for c in range(energy_at, n_state):
             y_new[c] += 0.5 * h * (f[c] + f_new[c])
         # F, then D
