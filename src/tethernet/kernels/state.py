@@ -32,8 +32,8 @@ class System(NamedTuple):
     thread_stiffness: np.ndarray     # (P,) N/m
     beta: float                      # s
     damping_split: int               # 1: the damping is a sub-flow of the stepper (dopri5-rkc)
-    parallel_threads: int            # 1: thread forces and damping on all cores (threads.py,
-    #                                  damping.py)
+    parallel_threads: int            # 1: thread forces, damping and velocity Verlet's passes
+    #                                  on all cores (threads.py, damping.py, semi_implicit.py)
     node_part: np.ndarray            # (N,) int: i PARTS // N, the part of node i (net_parts)
     thread_class: np.ndarray         # (P + B,) uint32: the threads by class, part k's own
     #                                  threads (class 2 k), then those it shares (2 k + 1; the
