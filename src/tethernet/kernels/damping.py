@@ -40,7 +40,7 @@ from numba import prange
 
 from . import kernel
 from .state import DAMPING_EVALUATIONS, NET_PARTS
-from .threads import add_pair_force, thread_geometry
+from .threads import add_part_force, thread_geometry
 
 # the damping parameter epsilon of the Chebyshev polynomial: w0 = 1 + epsilon / s^2.
 # 4 gives |R| <= 0.46 on the stiff part of the stability interval (s >= 5), 0.45-0.46 s^2 long
@@ -310,16 +310,7 @@ def _part_forces(part, vel, out, rows, row_nodes, class_start, class_end, node_p
             i = class_nodes[q, 0]
             j = class_nodes[q, 1]
             fx, fy, fz = _thread_damping(vel, class_rows, q, i, j)
-            if own:
-                add_pair_force(out, i, j, fx, fy, fz)
-            elif node_part[i] == part:
-                out[i, 0] += fx
-                out[i, 1] += fy
-                out[i, 2] += fz
-            else:
-                out[j, 0] -= fx
-                out[j, 1] -= fy
-                out[j, 2] -= fz
+            add_part_force(out, part, own, node_part, i, j, fx, fy, fz)
 
 
 @kernel(inline="always")

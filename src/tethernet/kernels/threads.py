@@ -29,6 +29,23 @@ def add_pair_force(force, i, j, fx, fy, fz):
 
 
 @kernel(inline="always")
+def add_part_force(force, part, own, node_part, i, j, fx, fy, fz):
+    """:func:`add_pair_force` as part ``part`` of a parallel loop sees it (``System.node_part``,
+    ``thread_class``): the whole pair force for its own thread (``own``), and only its own
+    end of a thread it shares with another part, so that each part writes its own nodes."""
+    if own:
+        add_pair_force(force, i, j, fx, fy, fz)
+    elif node_part[i] == part:
+        force[i, 0] += fx
+        force[i, 1] += fy
+        force[i, 2] += fz
+    else:
+        force[j, 0] -= fx
+        force[j, 1] -= fy
+        force[j, 2] -= fz
+
+
+@kernel(inline="always")
 def thread_law(pos, vel, i, j, rest_length, k, beta):
     """One thread of Eq. 3: ``(T, ex, ey, ez, power)``.
 
@@ -85,21 +102,11 @@ def _part_thread_forces(part, pos, vel, thread_i, thread_j, rest_length, stiffne
             i = thread_i[p]
             j = thread_j[p]
             t, ex, ey, ez, w = thread_law(pos, vel, i, j, rest_length[p], stiffness[p], beta)
-            if own:
+            if own or node_part[i] == part:
                 tension[p] = t
                 power += w
-                if t != 0.0:
-                    add_pair_force(force, i, j, t * ex, t * ey, t * ez)
-            elif node_part[i] == part:
-                tension[p] = t
-                power += w
-                force[i, 0] += t * ex
-                force[i, 1] += t * ey
-                force[i, 2] += t * ez
-            else:
-                force[j, 0] -= t * ex
-                force[j, 1] -= t * ey
-                force[j, 2] -= t * ez
+            if t != 0.0:
+                add_part_force(force, part, own, node_part, i, j, t * ex, t * ey, t * ez)
     return power
 
 

@@ -150,9 +150,9 @@ class IntegratorConfig:
     rtol: float = field(default=1e-6, metadata=POSITIVE)
     atol: float = field(default=1e-6, metadata=POSITIVE)
     norm: Literal["max", "rms"] = "max"
-    # thread forces and the damping sub-flow's stages on all cores (numba threads) for nets
-    # of 8000 threads or more; off by default: on a machine whose cores are busy with other
-    # work it runs ten times slower
+    # thread forces, the damping sub-flow's stages and velocity Verlet's passes on all cores
+    # (numba threads) for nets of 8000 threads or more; off by default: on a machine whose
+    # cores are busy with other work it runs ten times slower
     parallel: bool = False
     # a contact's bristle deflection: tolerance bristle_rtol mu_s F_n / k_t, at least bristle_atol
     bristle_atol: float = field(default=1e-13, metadata=POSITIVE)  # m
