@@ -1,18 +1,159 @@
-"""Compiled kernels (numba): floats and arrays in SI units, no I/O, no allocation."""
+"""Compiled kernels (numba): floats and arrays in SI units, no I/O, no allocation.
 
+Every kernel is cached on disk (:data:`CACHE`) in one folder per *fingerprint* of the kernels'
+sources: the SHA-256 of every ``kernels/*.py`` with numba's and numpy's versions. An edited
+kernel, or an edited callee in another file (which numba's own cache, keyed on each function's
+own file, would miss), starts a new folder, so a stale entry is never loaded; numba's index
+key adds the CPU (its name and features) and each entry's argument types. The folder lies
+under ``$TETHERNET_CACHE_DIR``, else ``$NUMBA_CACHE_DIR``, else the user's cache directory
+(``$XDG_CACHE_HOME`` or ``~/.cache``)``/tethernet``: the first of these that can be written.
+It does not depend on where the package is installed (a read-only site-packages is fine) and
+is shared by every process of the user on the machine (a campaign's workers compile once).
+Where none can be written, kernels compile in every process and ``CACHE.path`` is None
+(``CACHE.hint`` says what to set).
+
+Method variants are compile-time switches: a kernel argument that is ``None`` or not (numba
+prunes the branch ``if x is None`` before typing), so a run compiles only its method's code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+from typing import NamedTuple
+
+import numba
+import numpy as np
 from numba import njit
+from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
+
+KERNELS_DIR = Path(__file__).resolve().parent
+# fingerprint folders kept beside the current one (other checkouts, earlier versions)
+KEPT_FOLDERS = 3
+
+
+def source_fingerprint(folder: Path = KERNELS_DIR) -> str:
+    """SHA-256 (hex) of the kernels' sources (``*.py`` of ``folder``, by name) and of the
+    numba, numpy and Python versions that compile them."""
+    h = hashlib.sha256()
+    for path in sorted(folder.glob("*.py")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    h.update(f"numba {numba.__version__} numpy {np.__version__} {sys.version}".encode())
+    return h.hexdigest()
+
+
+class KernelCache(NamedTuple):
+    fingerprint: str
+    path: str | None     # the folder of this fingerprint's entries, None if not cached
+    hint: str            # why not cached, and what to set ("" when cached)
+
+
+def _candidate_roots() -> list[Path]:
+    roots = [os.environ.get(k) for k in ("TETHERNET_CACHE_DIR", "NUMBA_CACHE_DIR")]
+    user = os.environ.get("XDG_CACHE_HOME") or (Path.home() / ".cache")
+    return [Path(r) for r in roots if r] + [Path(user) / "tethernet"]
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=folder).close()
+        return True
+    except OSError:
+        return False
+
+
+def _prune(root: Path, keep: Path) -> None:
+    """Remove all but the ``KEPT_FOLDERS`` newest fingerprint folders beside ``keep``."""
+    try:
+        folders = sorted((p for p in root.glob("kernels-*") if p.is_dir() and p != keep),
+                         key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return
+    for old in folders[KEPT_FOLDERS:]:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def locate_cache() -> KernelCache:
+    """The cache folder of this fingerprint: ``<root>/kernels-<fingerprint[:16]>`` under the
+    first writable root (module docstring)."""
+    fingerprint = source_fingerprint()
+    roots = _candidate_roots()
+    for root in roots:
+        folder = root / f"kernels-{fingerprint[:16]}"
+        fresh = not folder.exists()
+        if _writable(folder):
+            if fresh:
+                _prune(root, folder)
+            return KernelCache(fingerprint, str(folder), "")
+    tried = ", ".join(str(r) for r in roots)
+    return KernelCache(fingerprint, None,
+                       f"no writable cache folder ({tried}): the kernels compile in every "
+                       "process; set NUMBA_CACHE_DIR (or TETHERNET_CACHE_DIR) to a writable "
+                       "folder")
+
+
+CACHE = locate_cache()
+
+
+def compiled_marker(variant: str) -> Path | None:
+    """The file that says the kernels of ``variant`` (a method's name) are all in the cache
+    (written by ``runner.compile_kernels``); None where nothing is cached."""
+    return None if CACHE.path is None else Path(CACHE.path) / f"compiled-{variant}"
+
+
+class _KernelLocator(_CacheLocator):
+    """Every kernel in :data:`CACHE`'s folder, stamped with the fingerprint."""
+
+    def __init__(self, py_func):
+        self._lineno = py_func.__code__.co_firstlineno
+
+    def ensure_cache_path(self):
+        os.makedirs(CACHE.path, exist_ok=True)
+
+    def get_cache_path(self):
+        return CACHE.path
+
+    def get_source_stamp(self):
+        return CACHE.fingerprint
+
+    def get_disambiguator(self):
+        return str(self._lineno)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        return cls(py_func)
+
+
+class _KernelCacheImpl(CompileResultCacheImpl):
+    _locator_classes = [_KernelLocator]
+
+
+class _KernelFunctionCache(FunctionCache):
+    _impl_class = _KernelCacheImpl
 
 
 def kernel(fn=None, **options):
-    """``numba.njit`` with the project's settings: cached on disk, no fastmath (results are
-    reproducible), and without numba's reference counting (``_nrt=False``).
+    """``numba.njit`` with the project's settings: cached on disk in :data:`CACHE`, no
+    fastmath (results are reproducible), and without numba's reference counting
+    (``_nrt=False``).
 
     Kernels allocate nothing (all scratch lives in ``Work`` and ``Stepper``), so they need no
     reference counting; with it, every array of ``System``, ``Memory`` and ``Work`` a function
     touches is counted up and down on each call, which cost about 3 us of the 3.3 us of a
     right-hand-side evaluation of the paper's net.
     """
-    options = {"cache": True, "_nrt": False, **options}
-    if fn is None:
-        return njit(**options)
-    return njit(**options)(fn)
+    options = {"_nrt": False, **options, "cache": False}
+
+    def decorate(f):
+        dispatcher = njit(**options)(f)
+        if CACHE.path is not None:
+            dispatcher._cache = _KernelFunctionCache(dispatcher.py_func)
+        return dispatcher
+
+    return decorate if fn is None else decorate(fn)
