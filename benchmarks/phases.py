@@ -19,6 +19,7 @@ import time
 
 from tethernet import runner
 from tethernet.kernels import dopri
+from tethernet.kernels.semi_implicit import integrate_fixed
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
 
@@ -53,7 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     st = runner.new_stepper(model)
     smp = runner.new_samples(model, 1)
     y = model.y0.copy()
-    status = dopri.start(y, model.system, mem, work, st)
+    fixed, split, parallel = runner.model_switches(model)
+    status = dopri.start(y, model.system, mem, work, st, fixed, parallel)
     print(f"{args.scenario}: {n} nodes, {model.net.thread_count} threads, "
           f"method {model.scenario.integrator.method}")
     print(f"{'t (s)':>7} {'accepted/s':>11} {'rejected/s':>11} {'snaps/s':>9} "
@@ -65,7 +67,11 @@ def main(argv: list[str] | None = None) -> int:
     while status >= 0 and t < end - 1e-12:
         t = min(end, t + args.interval)
         while True:  # a full contact-event log returns early: count it, empty it, go on
-            status = dopri.integrate(t, y, model.system, mem, work, st, smp)
+            if fixed is None:
+                status = dopri.integrate_to(t, y, model.system, mem, work, st, smp, split,
+                                            parallel)
+            else:
+                status = integrate_fixed(t, y, model.system, mem, work, st, smp, parallel)
             contacts += int(mem.log_count[0])  # contacts that ended
             mem.log_count[0] = 0
             if status != dopri.LOG_FULL:

@@ -18,22 +18,22 @@ import tempfile
 import time
 
 import numpy as np
-from numba import njit
 
 import tethernet
-from tethernet.kernels.memory import refresh_candidates
+from tethernet.kernels import kernel
+from tethernet.kernels.memory import find_candidates
 from tethernet.kernels.rhs import rhs
 from tethernet.model.net import highest_natural_frequency_bound
 from tethernet.model.system import assemble
-from tethernet.runner import compile_kernels, new_memory_and_work
+from tethernet.runner import compile_kernels, model_switches, new_memory_and_work
 
 CASES = {6: "capture", 21: "capture-large-21", 41: "capture-large-41", 81: "capture-large"}
 
 
-@njit(cache=True)
-def _evaluate(t, y, dydt, sys, mem, work, reps):
+@kernel
+def _evaluate(t, y, dydt, sys, mem, work, reps, parallel):
     for _ in range(reps):
-        rhs(t, y, dydt, sys, mem, work)
+        rhs(t, y, dydt, sys, mem, work, parallel)
 
 
 def rhs_cost(model, y) -> float:
@@ -41,12 +41,13 @@ def rhs_cost(model, y) -> float:
     sys = model.system
     mem, work = new_memory_and_work(model, 16)
     if sys.self_contact:
-        refresh_candidates(y, sys, mem, work, True)
+        find_candidates(y, sys, mem, work)
     dydt = np.zeros_like(y)
-    _evaluate(0.0, y, dydt, sys, mem, work, 2)
+    parallel = model_switches(model)[2]
+    _evaluate(0.0, y, dydt, sys, mem, work, 2, parallel)
     reps = max(20, int(2e5 / model.node_count))
     t0 = time.perf_counter()
-    _evaluate(0.0, y, dydt, sys, mem, work, reps)
+    _evaluate(0.0, y, dydt, sys, mem, work, reps, parallel)
     return (time.perf_counter() - t0) / reps
 
 
@@ -83,7 +84,8 @@ def main() -> None:
                    choices=["dopri5", "dopri5-rkc", "semi-implicit"])
     p.add_argument("--json", help="also write the table to this file")
     args = p.parse_args()
-    compile_kernels()
+    for method in args.methods:
+        compile_kernels(method)
     rows = []
     print(f"{'net':>8} {'nodes':>6} {'us/eval':>9} {'ns/eval/node':>13} {'us/eval contact':>16}"
           f" {'1/h_damping':>12} {'method':>11} {'steps/s sim':>12} {'rejected/s':>11}"

@@ -263,7 +263,7 @@ def _pressed_node(press_n: float, lift_speed: float = 0.0):
     mem, work = runner.new_memory_and_work(model)
     st = runner.new_stepper(model)
     y = model.y0.copy()
-    assert runner.dopri.start(y, model.system, mem, work, st) == runner.dopri.DONE
+    assert runner.dopri.start(y, model.system, mem, work, st, None, None) == runner.dopri.DONE
     return model, y, mem, work, st
 
 
@@ -275,7 +275,7 @@ def test_bristle_tolerance_follows_the_contact_load(press_n):
     50 N gets 1e-4 * 0.19 * 50 N / 1.05e8 N/m ~ 9e-12 m."""
     model, y, mem, work, st = _pressed_node(press_n)
     smp = runner.new_samples(model, 2)
-    runner.dopri.integrate_to(2e-3, y, model.system, mem, work, st, smp)
+    runner.dopri.integrate_to(2e-3, y, model.system, mem, work, st, smp, None, None)
     n = model.node_count
     bristle = slice(6 * n, 6 * n + 3)
     fn = work.slot_fn[0]
@@ -299,7 +299,7 @@ def test_bristle_tolerance_returns_to_the_floor_when_the_contact_ends():
     n = model.node_count
     assert st.atol[6 * n] > 50 * model.scenario.integrator.bristle_atol
     smp = runner.new_samples(model, 2)
-    runner.dopri.integrate_to(5e-3, y, model.system, mem, work, st, smp)
+    runner.dopri.integrate_to(5e-3, y, model.system, mem, work, st, smp, None, None)
     assert mem.slot_active[0] == 0 and y[2] > model.system.node_radius[0]
     assert np.all(st.atol[6 * n: 6 * n + 3] == model.scenario.integrator.bristle_atol)
 

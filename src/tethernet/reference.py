@@ -65,9 +65,11 @@ def run_scipy(model: Model, path: str | Path, progress=None,
         "scipy.integrate.RK45 with scipy's RMS error norm (integrator.norm ignored); samples "
         "from dense output"))
 
+    parallel = runner.model_switches(model)[2]
+
     def fun(t, y):
         dydt = np.empty_like(y)
-        rhs(t, y, dydt, sys, mem, work)
+        rhs(t, y, dydt, sys, mem, work, parallel)
         return dydt
 
     def flush():
@@ -80,7 +82,7 @@ def run_scipy(model: Model, path: str | Path, progress=None,
 
     def sample(t, y):
         dopri.record_sample(t, np.ascontiguousarray(y, dtype=np.float64), sys, mem, work, st,
-                            smp)
+                            smp, parallel)
         if smp.count[0] >= rows:
             flush()
 

@@ -5,14 +5,16 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import signal
+import threading
 import time
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from .kernels import dopri
-from .kernels.memory import PAIR_OVERFLOW, TUNNELLING, refresh_candidates
+from .kernels import CACHE, compiled_marker, dopri
+from .kernels.memory import PAIR_OVERFLOW, TUNNELLING, find_candidates
 from .kernels.rhs import rhs
 from .kernels.state import new_damping, new_memory, new_work
 from .model.scenario import Scenario, load_scenario
@@ -25,6 +27,22 @@ log = logging.getLogger(__name__)
 
 class IntegrationError(RuntimeError):
     """The integration failed; the results file keeps everything computed so far."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped a run; the results file keeps everything up to ``time``."""
+
+    def __init__(self, message: str, signum: int, time: float, path: Path | None):
+        super().__init__(message)
+        self.signum = signum
+        self.time = time
+        self.path = path
+
+
+# the driver takes the compiled stepper back about this often (wall seconds), to write, report
+# progress and heed signals; and writes the samples buffered so far at least this often
+PAUSE_INTERVAL_S = 0.2
+FLUSH_INTERVAL_S = 2.0
 
 
 def pair_capacity(node_count: int) -> int:
@@ -78,8 +96,20 @@ def new_stepper(model: Model) -> dopri.Stepper:
     return dopri.Stepper(np.zeros((7, n)), np.zeros(n), np.zeros(n), np.zeros(n),
                          model.atol.copy(),
                          settings, clock, np.zeros(7, np.int64),
-                         np.full(4, np.nan), np.zeros(model.net.thread_count, np.int8),
-                         np.zeros(base), damp)
+                         np.full(1, np.iinfo(np.int64).max), np.full(4, np.nan),
+                         np.zeros(model.net.thread_count, np.int8), np.zeros(base), damp)
+
+
+def switches(method: str, parallel: bool) -> tuple:
+    """The compiled stepper's compile-time switches ``(fixed, split, parallel)`` of a method
+    (kernels/dopri.py): each True, or None where the method does not use it."""
+    on = lambda flag: True if flag else None  # noqa: E731
+    return (on(method == "semi-implicit"), on(method in ("dopri5-rkc", "semi-implicit")),
+            on(parallel))
+
+
+def model_switches(model: Model) -> tuple:
+    return switches(model.scenario.integrator.method, bool(model.system.parallel_threads))
 
 
 def new_samples(model: Model, rows: int) -> dopri.Samples:
@@ -124,17 +154,22 @@ def sample_shapes(smp: dopri.Samples):
             for name in smp._fields if name != "count"}
 
 
-_compiled = {"done": False, "seconds": 0.0}
+_compiled: dict[tuple, float] = {}
 
 
-def compile_kernels() -> float:
-    """Compile (or load from numba's cache) the stepper by running a tiny capture once.
+def compile_kernels(method: str = "dopri5", parallel: bool = False,
+                    progress: Callable[[str], None] | None = None) -> float:
+    """Compile (or load from the kernels' cache, ``kernels.CACHE``) the stepper of ``method``
+    (serial, or on all cores) by running a tiny capture with it once.
 
-    Returns the seconds spent; later calls return 0. Every run has the same kernel types, so
-    nothing compiles again afterwards.
+    Returns the seconds spent; later calls for the same variant return 0. ``progress`` is
+    called with a line of text when compiling starts (not when the cache has every kernel) and
+    as each kernel is compiled.
     """
-    if _compiled["done"]:
+    key = switches(method, parallel)
+    if key in _compiled:
         return 0.0
+    marker = compiled_marker(variant_name(method, parallel))
     t0 = time.perf_counter()
     tiny = load_scenario({
         "name": "warm-up", "duration": 2e-3,
@@ -142,12 +177,47 @@ def compile_kernels() -> float:
         "initial": {"corner_mass_velocity": [0.0, 0.0, -5.0], "center": [0.0, 0.0, 0.0]},
         "debris": [{"type": "cylinder", "center": [0.0, 0.0, -1.017], "radius": 1.0,
                     "height": 2.0}],
+        "integrator": {"method": method},
         "output": {"interval": 1e-3}})
-    model = assemble(tiny)
-    _drive(model, None, None)
-    _compiled["done"] = True
-    _compiled["seconds"] = time.perf_counter() - t0
-    return _compiled["seconds"]
+    with _compile_progress(variant_name(method, parallel), progress):
+        _drive(assemble(tiny), None, None, key)
+    _compiled[key] = time.perf_counter() - t0
+    if marker is not None:
+        with contextlib.suppress(OSError):
+            marker.touch()
+    return _compiled[key]
+
+
+def variant_name(method: str, parallel: bool) -> str:
+    return f"{method}{'-parallel' if parallel else ''}"
+
+
+@contextlib.contextmanager
+def _compile_progress(variant: str, progress: Callable[[str], None] | None):
+    """Report numba's compilations of the kernels to ``progress`` while the block runs."""
+    if progress is None:
+        yield
+        return
+    from numba.core import event
+
+    t0 = time.perf_counter()
+    done = []
+    where = CACHE.path or "not cached: " + CACHE.hint
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            if not done:
+                progress(f"compiling the {variant} kernels once (cache: {where})")
+            done.append(ev.data["dispatcher"].py_func.__name__)
+
+        def on_end(self, ev):
+            progress(f"  compiled {len(done)} kernels, {time.perf_counter() - t0:.0f} s "
+                     f"({ev.data['dispatcher'].py_func.__name__})")
+
+    with event.install_listener("numba:compile", Listener()):
+        yield
+    if done:
+        progress(f"compiled {len(done)} kernels in {time.perf_counter() - t0:.1f} s")
 
 
 def _event_rows(mem, start: int, stop: int) -> np.ndarray:
@@ -208,36 +278,98 @@ def _failure_message(status: int, fail: np.ndarray, model: Model) -> str:
     return f"integration failed with status {status} at t = {t:.9g} s"
 
 
-def _drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float], None] | None):
-    """Run the compiled stepper to the end, streaming samples and events to ``writer``."""
+@contextlib.contextmanager
+def _signals_noted():
+    """SIGINT and SIGTERM, while the block runs, only noted in the yielded list (the driver
+    stops at its next pause); the previous handlers are restored after it. Outside the main
+    thread (where no handler can be set) the list stays empty."""
+    caught: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield caught
+        return
+    kept = {sig: signal.signal(sig, lambda signum, frame: caught.append(signum))
+            for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield caught
+    finally:
+        for sig, handler in kept.items():
+            signal.signal(sig, handler)
+
+
+def _flush(model: Model, writer: ResultsWriter | None, st, mem, smp, wall: float) -> None:
+    """Write the buffered samples and contact events, and the summary so far, and empty the
+    buffers (the thread-force peak held for the next sample moves to the buffer's first
+    row)."""
+    count = int(smp.count[0])
+    if writer is not None:
+        if count:
+            writer.append_samples({k: getattr(smp, k) for k in smp._fields if k != "count"},
+                                  count)
+        writer.append_events(_event_rows(mem, 0, int(mem.log_count[0])))
+        writer.set_attrs(**summary_attrs(model, st, mem, wall))
+    mem.log_count[0] = 0
+    smp.count[0] = 0
+    if smp.node_thread_force_peak.shape[1]:
+        smp.node_thread_force_peak[0, :] = (smp.node_thread_force_peak[count, :]
+                                            if count < smp.time.shape[0] else 0.0)
+
+
+def _drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float], None] | None,
+           switch: tuple | None = None):
+    """Run the compiled stepper to the end, streaming samples and events to ``writer``.
+
+    The stepper comes back every ``PAUSE_INTERVAL_S`` or so (``Stepper.pause_at``, a number of
+    accepted steps set from the speed so far; where it pauses changes nothing it computes);
+    then the progress is reported, the samples are written if ``FLUSH_INTERVAL_S`` has passed
+    since they last were, and a SIGINT or SIGTERM stops the run. Returns ``(status, st, mem,
+    y, wall, signum)``, ``signum`` the signal that stopped it, or 0."""
+    fixed, split, parallel = switch if switch is not None else model_switches(model)
     mem, work = new_memory_and_work(model)
     st = new_stepper(model)
     smp = new_samples(model, sample_rows(model))
     y = model.y0.copy()
     stop_index = np.zeros(1, np.int64)
-    status = dopri.start(y, model.system, mem, work, st)
+    status = dopri.start(y, model.system, mem, work, st, fixed, parallel)
     t_wall = time.perf_counter()
-    while status >= 0:
-        status = dopri.advance(model.stop_time, model.stop_is_sample, stop_index, y,
-                               model.system, mem, work, st, smp)
-        count = int(smp.count[0])
-        if writer is not None:
-            if count:
-                writer.append_samples({k: getattr(smp, k) for k in smp._fields if k != "count"},
-                                      count)
-            writer.append_events(_event_rows(mem, 0, int(mem.log_count[0])))
-        mem.log_count[0] = 0
-        smp.count[0] = 0
-        smp.node_thread_force_peak[0, :] = 0.0
-        if progress is not None:
-            progress(float(st.clock[0]))
-        if writer is not None:
-            writer.set_attrs(**summary_attrs(model, st, mem, time.perf_counter() - t_wall))
-        if status == dopri.DONE:
-            break
+    flushed = t_wall
+    budget = 256
+    signum = 0
+    with _signals_noted() as caught:
+        while status >= 0:
+            st.pause_at[0] = st.counters[dopri.ACCEPTED] + budget
+            t_call = time.perf_counter()
+            status = dopri.advance(model.stop_time, model.stop_is_sample, stop_index, y,
+                                   model.system, mem, work, st, smp, fixed, split, parallel)
+            now = time.perf_counter()
+            if status == dopri.PAUSED:
+                # aim the next pause at PAUSE_INTERVAL_S, changing the budget tenfold at most
+                budget = int(min(max(budget * PAUSE_INTERVAL_S / max(now - t_call, 1e-6),
+                                     budget / 10, 1), budget * 10))
+            if status != dopri.PAUSED or caught or now - flushed >= FLUSH_INTERVAL_S:
+                _flush(model, writer, st, mem, smp, now - t_wall)
+                flushed = now
+            if status == dopri.LOG_FULL and \
+                    dopri.active_contact_count(model.system, mem) + 1 > len(mem.log_a):
+                mem = grow_log(mem, 2 * len(mem.log_a))
+            if progress is not None:
+                progress(float(st.clock[0]))
+            if caught:
+                signum = caught[0]
+                break
+            if status == dopri.DONE:
+                break
     if writer is not None:
         writer.append_events(_open_contacts(model, mem))
-    return status, st, mem, y, time.perf_counter() - t_wall
+    return status, st, mem, y, time.perf_counter() - t_wall, signum
+
+
+def grow_log(mem, rows: int):
+    """``mem`` with a contact-event log of ``rows`` rows (empty: the driver flushes it before),
+    so that no ``output.event_log_capacity`` stalls a run with more contacts in progress than
+    the log has rows (the stepper keeps one free per contact in progress)."""
+    log = {name: np.zeros(rows, getattr(mem, name).dtype)
+           for name in mem._fields if name.startswith("log_") and name != "log_count"}
+    return mem._replace(**log)
 
 
 def summary_attrs(model: Model, st, mem, wall: float) -> dict[str, Any]:
@@ -284,7 +416,8 @@ def momentum_drift(model: Model, momentum: np.ndarray, velocity0: np.ndarray,
 
 def run(scenario: str | Path | Scenario | dict, overrides: dict[str, Any] | None = None,
         out: str | Path = "runs/out", progress: Callable[[float], None] | None = None,
-        raise_on_failure: bool = True) -> Results:
+        raise_on_failure: bool = True,
+        compile_progress: Callable[[str], None] | None = None) -> Results:
     """Run a scenario and write ``out/results.h5``.
 
     Parameters
@@ -296,17 +429,23 @@ def run(scenario: str | Path | Scenario | dict, overrides: dict[str, Any] | None
     out
         Output folder.
     progress
-        Called with the simulated time after each chunk of samples.
+        Called with the simulated time, about every ``PAUSE_INTERVAL_S`` of wall time.
     raise_on_failure
         Raise :class:`IntegrationError` when the integration fails (the file is kept,
         marked ``failed``); otherwise return the partial results.
+    compile_progress
+        Called with a line of text where the kernels compile (:func:`compile_kernels`).
+
+    SIGINT or SIGTERM stops the run within about ``PAUSE_INTERVAL_S``: the samples so far are
+    written, the file is marked ``interrupted``, and :class:`RunInterrupted` is raised.
     """
     return run_model(assemble(load_scenario(scenario, overrides)), Path(out), progress,
-                     raise_on_failure)
+                     raise_on_failure, compile_progress)
 
 
 def run_model(model: Model, out: Path, progress: Callable[[float], None] | None = None,
-              raise_on_failure: bool = True) -> Results:
+              raise_on_failure: bool = True,
+              compile_progress: Callable[[str], None] | None = None) -> Results:
     """Run an assembled model into ``out/results.h5`` (see :func:`run`)."""
     s = model.scenario
     path = Path(out) / "results.h5"
@@ -314,17 +453,27 @@ def run_model(model: Model, out: Path, progress: Callable[[float], None] | None 
         from .reference import run_scipy
 
         return run_scipy(model, path, progress, raise_on_failure)
-    compile_s = compile_kernels()
+    compile_s = compile_kernels(s.integrator.method, bool(model.system.parallel_threads),
+                                compile_progress)
     writer = new_writer(model, path)
     writer.set_attrs(compile_time_s=compile_s)
     with marked_failed_if_interrupted(writer):
-        status, st, mem, y, wall = _drive(model, writer, progress)
+        status, st, mem, y, wall, signum = _drive(model, writer, progress)
         failed = status < 0
         message = _failure_message(status, st.fail, model) if failed else ""
         if not failed and not math.isnan(st.fail[0]):
             message = _failure_message(TUNNELLING, st.fail, model) + " (contact.tunnelling = warn)"
             log.warning(message)
+        if signum:
+            message = (f"interrupted at t = {st.clock[0]:.9g} s by "
+                       f"{signal.Signals(signum).name}")
         writer.set_attrs(**final_attrs(model, writer, st, mem, wall, failed, message))
+        if signum:
+            writer.set_attrs(status="interrupted")
+    if signum:
+        writer.close()
+        raise RunInterrupted(f"{message}; results so far kept in {writer.path}", signum,
+                             float(st.clock[0]), writer.path)
     return close_run(writer, failed, message, raise_on_failure)
 
 
@@ -370,7 +519,7 @@ def evaluate_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
     """``f(t, y)`` with empty contact memory (for tests and the scipy reference)."""
     mem, work = new_memory_and_work(model, 16)
     dydt = np.zeros_like(y)
-    if model.system.self_contact and not refresh_candidates(y, model.system, mem, work, True):
+    if model.system.self_contact and not find_candidates(y, model.system, mem, work):
         raise IntegrationError(f"more than {len(mem.candidate_i)} self-contact candidate pairs")
-    rhs(t, y, dydt, model.system, mem, work)
+    rhs(t, y, dydt, model.system, mem, work, model_switches(model)[2])
     return dydt

@@ -261,10 +261,10 @@ def prepare_parallel(pos, tail, head, ended, thread_i, thread_j, rest_length, st
 
 @kernel
 def run_prepare(parallel, tail, head, ended, pos, sys, d):
-    """:func:`prepare` or :func:`prepare_parallel` on the scratch ``d`` (numba's parallel
-    loops are given arrays: a named tuple's arrays written inside them are not written
-    back)."""
-    if parallel:
+    """:func:`prepare`, or :func:`prepare_parallel` unless ``parallel`` is None (a
+    compile-time switch), on the scratch ``d`` (numba's parallel loops are given arrays: a
+    named tuple's arrays written inside them are not written back)."""
+    if parallel is not None:
         return prepare_parallel(pos, tail, head, ended, sys.thread_i, sys.thread_j,
                                 sys.thread_rest_length, sys.thread_stiffness, sys.beta,
                                 d.geometry, d.taut, d.start_stretch, sys.thread_class,
@@ -367,8 +367,9 @@ def stage_parallel(first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes,
 
 @kernel
 def run_stage(parallel, first, sys, d, a, b, h, keep, mu, nu, mut, gam):
-    """:func:`stage` or :func:`stage_parallel` on the scratch ``d`` (the parts of ``sys``)."""
-    if parallel:
+    """:func:`stage`, or :func:`stage_parallel` unless ``parallel`` is None, on the scratch
+    ``d`` (the parts of ``sys``)."""
+    if parallel is not None:
         stage_parallel(first, d.buf, a, b, h, keep, mu, nu, mut, gam, d.rows, d.row_nodes,
                        sys.class_start, d.class_end, sys.node_part, d.node_count, d.inv_mass)
     else:
@@ -377,7 +378,7 @@ def run_stage(parallel, first, sys, d, a, b, h, keep, mu, nu, mut, gam):
 
 
 @kernel
-def damping_substep(tail, head, ended, y, energy_at, sys, d):
+def damping_substep(tail, head, ended, y, energy_at, sys, d, parallel):
     """Advance the velocities in ``y`` by the damping sub-flow ``D(tau)``, ``tau = tail +
     head`` (module docstring), and add the kinetic energy it removes to the threads'
     dissipated energy ``y[energy_at]``. ``tail``, ``head`` and ``ended``: see
@@ -391,6 +392,7 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
     + gamma~_j tau F_0`` with ``mu~_1 = b_1 w1``, ``mu_j = 2 b_j w0 / b_(j-1)``,
     ``nu_j = -b_j / b_(j-2)``, ``mu~_j = 2 b_j w1 / b_(j-1)``,
     ``gamma~_j = -(1 - b_(j-1) T_(j-1)(w0)) mu~_j``, ``F = M^-1 sum_p d_p e_p``.
+    ``parallel``: None, or on all cores (a compile-time switch).
 
     Returns the number of damping evaluations (0 when no thread is stretched).
     """
@@ -398,7 +400,6 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
     pos = y[: 3 * n].reshape((n, 3))
     vel = y[3 * n: 6 * n].reshape((n, 3))
     tau = tail + head
-    parallel = sys.parallel_threads != 0
     count, rho = run_prepare(parallel, tail, head, ended, pos, sys, d)
     if count == 0 or tau <= 0.0:
         return 0
@@ -426,24 +427,29 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
         t_prev, t_cur = 1.0, w0          # T_0, T_1
         d_prev, d_cur = 0.0, 1.0         # T_0', T_1'
         e_prev, e_cur = 0.0, 0.0         # T_0'', T_1''
-        # Y_1 into buf[3]; Y_(j-1), Y_(j-2) alternate between buf[3] and buf[4]
+        # Y_1 into buf[3]; Y_(j-1), Y_(j-2) alternate between buf[3] and buf[4]. One call
+        # site for every stage: a constant argument would compile a specialisation of its own
         a = 3
         b = 4
-        run_stage(parallel, True, sys, d, a, b, h, 0.0, 0.0, 0.0, b_jm1 * w1, 0.0)
-        evaluations += 1
-        for j in range(2, s + 1):
-            # now t_prev = T_(j-1)(w0), t_cur = T_j(w0)
-            t_prev, t_cur, d_prev, d_cur, e_prev, e_cur = _chebyshev_step(
-                w0, t_prev, t_cur, d_prev, d_cur, e_prev, e_cur)
-            b_j = e_cur / (d_cur * d_cur)
-            mu = 2.0 * b_j * w0 / b_jm1
-            nu = -b_j / b_jm2
-            mut = 2.0 * b_j * w1 / b_jm1
-            gam = -(1.0 - b_jm1 * t_prev) * mut
-            run_stage(parallel, False, sys, d, a, b, h, 1.0 - mu - nu, mu, nu, mut, gam)
+        b_j = b_jm1
+        for j in range(1, s + 1):
+            if j == 1:
+                keep, mu, nu, mut, gam = 0.0, 0.0, 0.0, b_jm1 * w1, 0.0
+            else:
+                # now t_prev = T_(j-1)(w0), t_cur = T_j(w0)
+                t_prev, t_cur, d_prev, d_cur, e_prev, e_cur = _chebyshev_step(
+                    w0, t_prev, t_cur, d_prev, d_cur, e_prev, e_cur)
+                b_j = e_cur / (d_cur * d_cur)
+                mu = 2.0 * b_j * w0 / b_jm1
+                nu = -b_j / b_jm2
+                mut = 2.0 * b_j * w1 / b_jm1
+                gam = -(1.0 - b_jm1 * t_prev) * mut
+                keep = 1.0 - mu - nu
+            run_stage(parallel, j == 1, sys, d, a, b, h, keep, mu, nu, mut, gam)
             evaluations += 1
-            a, b = b, a
-            b_jm2, b_jm1 = b_jm1, b_j
+            if j > 1:
+                a, b = b, a
+                b_jm2, b_jm1 = b_jm1, b_j
         for part in range(NET_PARTS):
             lo, hi = _numbers(part, d.node_count, n)
             part_y0 = y0[lo:hi]
@@ -469,9 +475,9 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d):
 
 
 @kernel
-def damp_state(tail, head, ended, y, sys, st):
+def damp_state(tail, head, ended, y, sys, st, parallel):
     """The damping sub-flow ``D(tail + head)`` on ``y`` (:func:`damping_substep`) with a
     stepper's scratch in ``st.damp``, counting its evaluations."""
     n = sys.node_count
     st.counters[DAMPING_EVALUATIONS] += damping_substep(
-        tail, head, ended, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp)
+        tail, head, ended, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp, parallel)

@@ -1,9 +1,13 @@
 """Compiled adaptive Dormand-Prince 5(4) with contact-onset location (SPEC 10).
 
 :func:`advance` steps inside compiled code (by this module's Dormand-Prince, or the fixed
-step of ``semi_implicit.py``, :func:`integrate`) through a list of stop times (output samples
-and force-law breakpoints) and returns to Python only when its sample buffer is full, the
-contact-event log needs flushing, the run ends, or the integration fails. Per-contact memory
+step of ``semi_implicit.py``) through a list of stop times (output samples and force-law
+breakpoints) and returns to Python only when its sample buffer is full, the contact-event log
+needs flushing, the accepted steps reach ``Stepper.pause_at`` (so that the driver can write,
+report progress and heed signals), the run ends, or the integration fails. Which stepper runs,
+with or without the damping sub-flow, serial or on all cores, are compile-time switches
+(``fixed``, ``split``, ``parallel``: None or not, see ``kernels/__init__.py``): a run compiles
+its own method's code only. Per-contact memory
 is updated between accepted steps only, so a rejected step leaves no trace.
 
 Step control follows ``ode45``/scipy's ``RK45``: error estimate ``h sum E_s k_s``, scaled by
@@ -26,12 +30,13 @@ from . import kernel
 from .damping import damp_state
 from .geometry import (FACE_BOTTOM, FACE_GROUND, FACE_TOP, debris_contact,
                        displacement_limit)
-from .memory import OK, PAIR_OVERFLOW, active_contact_count, refresh_candidates, update_memory
+from .memory import OK, PAIR_OVERFLOW, active_contact_count, find_candidates, update_memory
 from .rhs import rhs, rhs_inline, rhs_without_friction
 from .semi_implicit import integrate_fixed
 from .state import (  # noqa: F401 (the status codes and counters are read as dopri.X)
                     ACCEPTED, BUFFER_FULL, DAMPING_EVALUATIONS, DONE, INT_NEW_A, INT_NEW_B,
-                    INT_NEW_KIND, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, ONSET_RETRIES, REJECTED,
+                    INT_NEW_KIND, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, ONSET_RETRIES, PAUSED,
+                    REJECTED,
                     RHS_EVALUATIONS, SAMPLE_EVALUATIONS, SCALAR_CONTACT_ENERGY,
                     SCALAR_NEW_RATIO, STEP_COLLAPSE, THREAD_SNAPS, Damping)
 from .threads import (count_snaps, hold_thread_force_peak, thread_elastic_energy,
@@ -75,6 +80,7 @@ class Stepper(NamedTuple):
     #                        contact_resolution (semi-implicit)
     clock: np.ndarray      # (3,) t, h, previous t
     counters: np.ndarray   # (7,) int64, see state.ACCEPTED..
+    pause_at: np.ndarray   # (1,) int64: return PAUSED once counters[ACCEPTED] reaches it
     fail: np.ndarray       # (4,) time, node (0-based) or count, other, value
     taut: np.ndarray       # (P,) int8: 1 where the thread was taut (T > 0) after the last step
     # the damping sub-flow of dopri5-rkc and semi-implicit (damping.py); empty otherwise
@@ -123,7 +129,7 @@ def error_norm(err, y, y_new, atol, rtol, norm):
 
 
 @kernel
-def initial_step(t, y, f0, sys, mem, work, st, norm):
+def initial_step(t, y, f0, sys, mem, work, st, norm, parallel):
     """Hairer-Norsett-Wanner starting step (as scipy's ``select_initial_step``, order 4)."""
     rtol = st.settings[0]
     # error_norm(x, y, y) is the norm of x scaled by atol + rtol |y|
@@ -134,7 +140,7 @@ def initial_step(t, y, f0, sys, mem, work, st, norm):
     for c in range(y.shape[0]):
         y1[c] = y[c] + h0 * f0[c]
     f1 = st.k[1]
-    rhs(t + h0, y1, f1, sys, mem, work)
+    rhs(t + h0, y1, f1, sys, mem, work, parallel)
     st.counters[RHS_EVALUATIONS] += 1
     diff = st.y_new
     for c in range(y.shape[0]):
@@ -224,8 +230,11 @@ def _largest_error_node(err, y, y_new, atol, rtol, n):
 
 
 @kernel
-def integrate_to(target, y, sys, mem, work, st, smp):
-    """Take accepted steps until ``t == target``; returns a status code."""
+def integrate_to(target, y, sys, mem, work, st, smp, split, parallel):
+    """Take accepted steps until ``t == target``; returns a status code. Returns ``PAUSED``
+    after the step that brings the accepted steps to ``st.pause_at[0]``; called again, it goes
+    on as if it had not returned. ``split``: None, or the damping's sub-flow around each step
+    (dopri5-rkc); ``parallel``: None, or on all cores (compile-time switches)."""
     n_state = y.shape[0]
     n = sys.node_count
     rtol = st.settings[0]
@@ -234,7 +243,6 @@ def integrate_to(target, y, sys, mem, work, st, smp):
     disp_fraction = st.settings[3]
     norm = int(st.settings[4])
     contacts_possible = sys.debris_type.shape[0] > 0 or sys.self_contact
-    split = sys.damping_split != 0
     k = st.k
     y_new = st.y_new
     y_tmp = st.y_tmp
@@ -255,13 +263,13 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             landing = True
         t_new = target if landing else t + h
         base = y
-        if split:
+        if split is not None:
             # Strang splitting: the damping's first half-step, then the explicit step from it
             base = st.base
             for c in range(n_state):
                 base[c] = y[c]
-            damp_state(0.0, 0.5 * h, 0.0, base, sys, st)
-            rhs_inline(t, base, k[0], sys, mem, work)
+            damp_state(0.0, 0.5 * h, 0.0, base, sys, st, parallel)
+            rhs_inline(t, base, k[0], sys, mem, work, parallel)
             st.counters[RHS_EVALUATIONS] += 1
         # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B)
         for s in range(1, 7):
@@ -273,7 +281,8 @@ def integrate_to(target, y, sys, mem, work, st, smp):
                 if a != 0.0:
                     for c in range(n_state):
                         stage_y[c] += a * k[q, c]
-            rhs_inline(t_new if s == 6 else t + C[s] * h, stage_y, k[s], sys, mem, work)
+            rhs_inline(t_new if s == 6 else t + C[s] * h, stage_y, k[s], sys, mem, work,
+                       parallel)
         st.counters[RHS_EVALUATIONS] += 6
         for c in range(n_state):
             err[c] = 0.0
@@ -294,10 +303,10 @@ def integrate_to(target, y, sys, mem, work, st, smp):
                     continue
             st.clock[2] = t
             st.clock[0] = t_new
-            if split:
+            if split is not None:
                 # the damping's second half-step (two half-steps damp the stiff modes more
                 # than one sub-step over both would, which the explicit step needs)
-                damp_state(0.5 * h, 0.0, h, y_new, sys, st)
+                damp_state(0.5 * h, 0.0, h, y_new, sys, st, parallel)
             for c in range(n_state):
                 y[c] = y_new[c]
                 k[0, c] = k[6, c]
@@ -306,7 +315,7 @@ def integrate_to(target, y, sys, mem, work, st, smp):
             if status != OK:
                 return status
             if refresh:
-                rhs(t_new, y, k[0], sys, mem, work)
+                rhs(t_new, y, k[0], sys, mem, work, parallel)
                 st.counters[RHS_EVALUATIONS] += 1
             st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
             if smp.count[0] < smp.time.shape[0]:
@@ -319,6 +328,8 @@ def integrate_to(target, y, sys, mem, work, st, smp):
                 st.clock[1] = h * factor
             retries = 0
             rejected_last = False
+            if st.counters[ACCEPTED] >= st.pause_at[0]:
+                return PAUSED
         else:
             st.counters[REJECTED] += 1
             rejected_last = True
@@ -353,12 +364,12 @@ def tangent_basis(nx, ny, nz, face, ax, ay, az):
 
 
 @kernel
-def record_sample(t, y, sys, mem, work, st, smp):
+def record_sample(t, y, sys, mem, work, st, smp, parallel):
     """Write the state and diagnostics at ``t`` into the next row of ``smp``."""
     row = smp.count[0]
     n = sys.node_count
     s_count = sys.slots_per_node
-    rhs(t, y, st.y_tmp, sys, mem, work)
+    rhs(t, y, st.y_tmp, sys, mem, work, parallel)
     st.counters[SAMPLE_EVALUATIONS] += 1
     pos = y[: 3 * n].reshape((n, 3))
     vel = y[3 * n: 6 * n].reshape((n, 3))
@@ -443,58 +454,58 @@ def record_sample(t, y, sys, mem, work, st, smp):
         smp.node_thread_force_peak[row + 1, :] = 0.0
 
 
-@kernel
-def _start_rates(fixed, t, y, sys, mem, work, st):
-    if fixed:
-        rhs_without_friction(t, y, st.k[0], sys, mem, work)
+@kernel(inline="always")
+def _start_rates(t, y, sys, mem, work, st, fixed, parallel):
+    if fixed is None:
+        rhs(t, y, st.k[0], sys, mem, work, parallel)
     else:
-        rhs(t, y, st.k[0], sys, mem, work)
+        rhs_without_friction(t, y, st.k[0], sys, mem, work, parallel)
     st.counters[RHS_EVALUATIONS] += 1
 
 
 @kernel
-def start(y, sys, mem, work, st):
-    """Evaluate ``f(t0, y0)`` (without the friction for the semi-implicit stepper, which applies
-    it as impulses), register contacts present at ``t0`` and pick the first step."""
+def start(y, sys, mem, work, st, fixed, parallel):
+    """Evaluate ``f(t0, y0)`` (without the friction for the semi-implicit stepper, ``fixed``
+    not None, which applies it as impulses), register contacts present at ``t0`` and pick the
+    first step."""
     t = st.clock[0]
-    fixed = st.settings[5] > 0.0
-    if sys.self_contact and not refresh_candidates(y, sys, mem, work, True):
+    if sys.self_contact and not find_candidates(y, sys, mem, work):
         st.fail[0] = t
         st.fail[1] = mem.candidate_i.shape[0]
         st.fail[2] = mem.candidate_i.shape[0]
         return PAIR_OVERFLOW
-    _start_rates(fixed, t, y, sys, mem, work, st)
+    _start_rates(t, y, sys, mem, work, st, fixed, parallel)
     count_snaps(work.tension, st.taut)  # sets the threads' state at t0; no snap yet
     status, refresh = update_memory(t, t, y, sys, mem, work, st.fail, st.atol)
     if refresh:
-        _start_rates(fixed, t, y, sys, mem, work, st)
+        _start_rates(t, y, sys, mem, work, st, fixed, parallel)
     if st.clock[1] <= 0.0:
-        st.clock[1] = initial_step(t, y, st.k[0], sys, mem, work, st, int(st.settings[4]))
+        st.clock[1] = initial_step(t, y, st.k[0], sys, mem, work, st, int(st.settings[4]),
+                                   parallel)
     return status
 
 
 @kernel
-def integrate(target, y, sys, mem, work, st, smp):
-    """Integrate to ``target`` by :func:`integrate_to`, or by ``semi_implicit.integrate_fixed``
-    where ``st.settings[5]``, the fixed time step, is set; returns a status code."""
-    if st.settings[5] > 0.0:
-        return integrate_fixed(target, y, sys, mem, work, st, smp)
-    return integrate_to(target, y, sys, mem, work, st, smp)
-
-
-@kernel
-def advance(stop_time, stop_is_sample, stop_index, y, sys, mem, work, st, smp):
-    """Integrate through ``stop_time[stop_index[0]:]`` (:func:`integrate`), recording samples
-    at the stops flagged in ``stop_is_sample``; return a status code (``DONE``,
-    ``BUFFER_FULL``, ``LOG_FULL`` or a negative failure)."""
+def advance(stop_time, stop_is_sample, stop_index, y, sys, mem, work, st, smp, fixed, split,
+            parallel):
+    """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
+    in ``stop_is_sample``, by :func:`integrate_to` (``fixed`` None) or
+    ``semi_implicit.integrate_fixed``; return a status code (``DONE``, ``BUFFER_FULL``,
+    ``LOG_FULL``, ``PAUSED`` or a negative failure). ``fixed``, ``split``, ``parallel``: the
+    method's compile-time switches (module docstring)."""
     capacity = smp.time.shape[0]
     while stop_index[0] < stop_time.shape[0]:
         if stop_is_sample[stop_index[0]] and smp.count[0] >= capacity:
             return BUFFER_FULL
-        status = integrate(stop_time[stop_index[0]], y, sys, mem, work, st, smp)
+        if fixed is None:
+            status = integrate_to(stop_time[stop_index[0]], y, sys, mem, work, st, smp, split,
+                                  parallel)
+        else:
+            status = integrate_fixed(stop_time[stop_index[0]], y, sys, mem, work, st, smp,
+                                     parallel)
         if status != DONE:
             return status
         if stop_is_sample[stop_index[0]]:
-            record_sample(st.clock[0], y, sys, mem, work, st, smp)
+            record_sample(st.clock[0], y, sys, mem, work, st, smp, parallel)
         stop_index[0] += 1
     return DONE

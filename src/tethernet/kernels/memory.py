@@ -162,7 +162,7 @@ def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
             return PAIR_OVERFLOW, refresh
         current += found
         _merge_pairs(t, t_prev, y, found, sys, mem, work)
-        if not refresh_candidates(y, sys, mem, work, False):
+        if not refresh_candidates(y, sys, mem, work):
             fail[0] = t
             fail[1] = mem.candidate_i.shape[0]
             fail[2] = mem.candidate_i.shape[0]
@@ -275,28 +275,32 @@ def _merge_pairs(t, t_prev, y, found, sys, mem, work):
 
 
 @kernel
-def refresh_candidates(y, sys, mem, work, force):
-    """Find the candidate pairs for self-contact again when a node has moved so far since the
-    last search that, within one more step, a pair outside the candidates could touch.
+def refresh_candidates(y, sys, mem, work):
+    """Find the candidate pairs for self-contact again (:func:`find_candidates`) when a node
+    has moved so far since the last search that, within one more step, a pair outside the
+    candidates could touch.
 
     Candidates are pairs closer than ``(1 + skin) (R_i + R_j)``. The stepper moves each node
     ``i`` at most ``f R_i`` per step (``f = step_displacement``), so a pair outside the
     candidates cannot touch while every node has moved less than ``(skin - 2 f) R_i`` since the
     search. Returns False on overflow.
     """
+    limit = sys.skin - 2.0 * sys.step_displacement
+    for i in range(sys.node_count):
+        dx = y[3 * i] - mem.candidate_origin[i, 0]
+        dy = y[3 * i + 1] - mem.candidate_origin[i, 1]
+        dz = y[3 * i + 2] - mem.candidate_origin[i, 2]
+        reach = limit * sys.node_radius[i]
+        if dx * dx + dy * dy + dz * dz >= reach * reach:
+            return find_candidates(y, sys, mem, work)
+    return True
+
+
+@kernel
+def find_candidates(y, sys, mem, work):
+    """The candidate pairs for self-contact at ``y`` (:func:`refresh_candidates`), by the
+    broad phase; returns False on overflow."""
     n = sys.node_count
-    if not force:
-        limit = sys.skin - 2.0 * sys.step_displacement
-        for i in range(n):
-            dx = y[3 * i] - mem.candidate_origin[i, 0]
-            dy = y[3 * i + 1] - mem.candidate_origin[i, 1]
-            dz = y[3 * i + 2] - mem.candidate_origin[i, 2]
-            reach = limit * sys.node_radius[i]
-            if dx * dx + dy * dy + dz * dz >= reach * reach:
-                force = True
-                break
-        if not force:
-            return True
     pos = y[: 3 * n].reshape((n, 3))
     count = find_contacts(pos, sys.node_radius, 1.0 + sys.skin, sys.cell_size, work.node_cell,
                           work.node_hash, work.bucket_start, work.bucket_nodes,

@@ -281,9 +281,10 @@ def self_contact_forces(pos, vel, sys, mem, work):
 
 
 @kernel(inline="always")
-def equations_of_motion(t, y, dydt, sys, mem, work, friction):
+def equations_of_motion(t, y, dydt, sys, mem, work, friction, parallel):
     """``dy/dt`` of the net: ``m_i a_i = sum of thread, external and contact forces``, the
-    friction forces left out where ``friction`` is False."""
+    friction forces left out where ``friction`` is False; the thread forces on all cores
+    unless ``parallel`` is None (a compile-time switch, see ``kernels/__init__.py``)."""
     n = sys.node_count
     pos = y[: 3 * n].reshape((n, 3))
     vel = y[3 * n: 6 * n].reshape((n, 3))
@@ -295,7 +296,7 @@ def equations_of_motion(t, y, dydt, sys, mem, work, friction):
     work.ints[INT_PAIR_COUNT] = 0
     # with dopri5-rkc the threads' damping is a separate sub-flow (damping.py)
     beta = 0.0 if sys.damping_split else sys.beta
-    if sys.parallel_threads:
+    if parallel is not None:
         p_thread = thread_forces_parallel(
             pos, vel, sys.thread_i, sys.thread_j, sys.thread_rest_length, sys.thread_stiffness,
             beta, sys.thread_class, sys.class_start, sys.node_part, work.part_power, force,
@@ -323,16 +324,16 @@ def equations_of_motion(t, y, dydt, sys, mem, work, friction):
 
 
 @kernel
-def rhs(t, y, dydt, sys, mem, work):
+def rhs(t, y, dydt, sys, mem, work, parallel):
     """``dy/dt`` of the net (:func:`equations_of_motion`, friction included)."""
-    equations_of_motion(t, y, dydt, sys, mem, work, True)
+    equations_of_motion(t, y, dydt, sys, mem, work, True, parallel)
 
 
 @kernel
-def rhs_without_friction(t, y, dydt, sys, mem, work):
+def rhs_without_friction(t, y, dydt, sys, mem, work, parallel):
     """``dy/dt`` of the net without the friction forces, which the semi-implicit stepper
     applies as impulses (semi_implicit.py)."""
-    equations_of_motion(t, y, dydt, sys, mem, work, False)
+    equations_of_motion(t, y, dydt, sys, mem, work, False, parallel)
 
 
 # The same right-hand side, inlined where the stepper evaluates its stages: a call would pass

@@ -66,7 +66,7 @@ from .laws import (FRICTION_NONE, LINEAR, STICK_MARGIN, friction_mu, hysteresis_
                    tangential_law)
 from .memory import OK, active_contact_count, update_memory
 from .rhs import pair_hertz_stiffness, pair_linear_law, rhs_without_friction
-from .state import (ACCEPTED, DONE, INT_PAIR_COUNT, LOG_FULL, NET_PARTS, NOT_FINITE,
+from .state import (ACCEPTED, DONE, INT_PAIR_COUNT, LOG_FULL, NET_PARTS, NOT_FINITE, PAUSED,
                     RHS_EVALUATIONS, THREAD_SNAPS)
 from .threads import count_snaps, hold_thread_force_peak
 
@@ -318,8 +318,9 @@ def verlet_parallel(predict, y_new, y_cur, f, f_new, h, n):
 
 @kernel
 def run_verlet(parallel, predict, y_new, y_cur, f, f_new, h, n):
-    """:func:`verlet` or :func:`verlet_parallel` (``sys.parallel_threads``)."""
-    if parallel:
+    """:func:`verlet`, or :func:`verlet_parallel` unless ``parallel`` is None (a compile-time
+    switch)."""
+    if parallel is not None:
         verlet_parallel(predict, y_new, y_cur, f, f_new, h, n)
     else:
         verlet(predict, y_new, y_cur, f, f_new, h, n)
@@ -336,14 +337,16 @@ def _settle(y, y_cur, f_start, f_cur):
 
 
 @kernel
-def integrate_fixed(target, y, sys, mem, work, st, smp):
+def integrate_fixed(target, y, sys, mem, work, st, smp, parallel):
     """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
     ``max_displacement_fraction`` of its radius, and to land on ``target``, until
     ``t == target``; returns a status code. ``st.k[0]`` holds ``dy/dt`` (friction left out) at
     the step's start and ``work`` that evaluation's contacts; the contact memory is brought up
     to each step's end before its friction (the forces there are evaluated anyway). The state
     and its rates alternate between ``y, st.k[0]`` and ``st.y_new, st.k[1]`` step by step and
-    are left in ``y, st.k[0]`` on return."""
+    are left in ``y, st.k[0]`` on return. Returns ``PAUSED`` after the step that brings the
+    accepted steps to ``st.pause_at[0]``; called again, it goes on as if it had not returned.
+    ``parallel``: None, or the net's passes on all cores (a compile-time switch)."""
     n_state = y.shape[0]
     n = sys.node_count
     time_step = min(st.settings[5], st.settings[1])
@@ -352,7 +355,6 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
     contacts_possible = sys.debris_type.shape[0] > 0 or sys.self_contact
     friction = sys.debris_type.shape[0] > 0 and sys.friction_model != FRICTION_NONE
     split = sys.damping_split != 0
-    parallel = sys.parallel_threads != 0
     energy_at = 6 * n + 3 * n * sys.slots_per_node
     y_cur = y
     y_new = st.y_new
@@ -376,14 +378,14 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
         t_new = target if landing else t + h
         # V: the new positions, and the forces there at the predicted velocities
         run_verlet(parallel, True, y_new, y_cur, f, f_new, h, n)
-        rhs_without_friction(t_new, y_new, f_new, sys, mem, work)
+        rhs_without_friction(t_new, y_new, f_new, sys, mem, work, parallel)
         st.counters[RHS_EVALUATIONS] += 1
         status, refresh = update_memory(t_new, t, y_new, sys, mem, work, st.fail, st.atol)
         if status != OK:
             _settle(y, y_cur, f_start, f)
             return status
         if refresh:
-            rhs_without_friction(t_new, y_new, f_new, sys, mem, work)
+            rhs_without_friction(t_new, y_new, f_new, sys, mem, work, parallel)
             st.counters[RHS_EVALUATIONS] += 1
         st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
         run_verlet(parallel, False, y_new, y_cur, f, f_new, h, n)
@@ -393,7 +395,7 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
         if friction:
             friction_impulses(h, y_new, sys, work)
         if split:
-            damp_state(h, 0.0, h, y_new, sys, st)
+            damp_state(h, 0.0, h, y_new, sys, st, parallel)
         if not nodes_finite(y_new, n):
             st.fail[0] = t
             st.fail[1] = first_non_finite_node(y_new, n)
@@ -408,5 +410,8 @@ def integrate_fixed(target, y, sys, mem, work, st, smp):
         st.counters[ACCEPTED] += 1
         if smp.count[0] < smp.time.shape[0]:
             hold_thread_force_peak(y_cur, sys, work, smp.node_thread_force_peak[smp.count[0]])
+        if st.counters[ACCEPTED] >= st.pause_at[0]:
+            _settle(y, y_cur, f_start, f)
+            return PAUSED
     _settle(y, y_cur, f_start, f)
     return DONE

@@ -229,6 +229,7 @@ INT_TUNNEL_OTHER = 5        # other node of a tunnelling pair, or -1
 DONE = 0
 BUFFER_FULL = 1
 LOG_FULL = 2
+PAUSED = 3        # the accepted steps reached Stepper.pause_at: back to Python, then on
 STEP_COLLAPSE = -1
 NOT_FINITE = -2
 # TUNNELLING = -3 and PAIR_OVERFLOW = -4 come from memory.update_memory
