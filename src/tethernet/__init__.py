@@ -10,9 +10,18 @@ for space-debris capture", J. Guidance, Control, and Dynamics 40(1), 2017.
 
 __version__ = "0.1.0"
 
-from .model.scenario import Scenario, ScenarioError, load_scenario  # noqa: E402
-from .results import Results, load  # noqa: E402
-from .runner import IntegrationError, run  # noqa: E402
+# the public names, each imported from its module on first use: ``import tethernet`` (and the
+# command line's start) loads neither numba, h5py nor the plotting or campaign modules
+_PUBLIC = {"Scenario": "model.scenario", "ScenarioError": "model.scenario",
+           "load_scenario": "model.scenario", "Results": "results", "load": "results",
+           "IntegrationError": "runner", "RunInterrupted": "runner", "run": "runner"}
 
-__all__ = ["IntegrationError", "Results", "Scenario", "ScenarioError", "load",
-           "load_scenario", "run", "__version__"]
+__all__ = sorted(_PUBLIC) + ["__version__"]
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+    raise AttributeError(f"module 'tethernet' has no attribute {name!r}")

@@ -53,19 +53,54 @@ def _print_summary(summary: dict, stream=sys.stdout) -> None:
     print("\n".join(lines), file=stream)
 
 
+def _compile_reporter(method: str, quiet: bool):
+    """A ``compile_progress`` callback that prints to stderr: at once, where the cache does
+    not hold the kernels of ``method`` yet (before numba is imported), then the kernels as
+    they compile (on one line on a terminal) and the total."""
+    from .kernels import CACHE, compiled_marker
+
+    marker = compiled_marker(method)
+    said = []
+    if not quiet and (marker is None or not marker.exists()):
+        print(f"compiling the {method} kernels once, about a minute; later runs load them "
+              f"from the cache ({CACHE.path or CACHE.hint})", file=sys.stderr, flush=True)
+        said.append(True)
+    tty = sys.stderr.isatty()
+
+    def report(line: str) -> None:
+        if quiet:
+            return
+        if line.startswith("compiling"):
+            if not said:
+                print(line, file=sys.stderr, flush=True)
+        elif line.startswith("  "):
+            if tty:
+                print(f"\r{line.strip()}\033[K", end="", file=sys.stderr, flush=True)
+        else:
+            print(("\r" if tty else "") + line + ("\033[K" if tty else ""), file=sys.stderr,
+                  flush=True)
+
+    return report
+
+
 def cmd_run(args) -> int:
-    from .runner import IntegrationError, run
+    from .runner import IntegrationError, RunInterrupted, run
 
     overrides = dict(parse_override(item) for item in args.set)
     scenario = load_scenario(args.scenario, overrides)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
+    compiling = _compile_reporter(scenario.integrator.method, args.quiet)
     update, close = _progress_bar(scenario.duration, sys.stderr.isatty() and not args.quiet)
     try:
-        results = run(scenario, out=out, progress=update)
+        results = run(scenario, out=out, progress=update, compile_progress=compiling)
     except IntegrationError as exc:
         close()
         print(f"error: {exc}", file=sys.stderr)
         return 3
+    except RunInterrupted as exc:
+        close()
+        print(f"interrupted: {exc}", file=sys.stderr)
+        return 128 + exc.signum
     close()
     print(f"results: {out / 'results.h5'}")
     _print_summary(results.summary)
@@ -78,6 +113,20 @@ def cmd_run(args) -> int:
             from .views import animate
 
             print(f"animation: {animate(results, out / 'capture.gif', fps=12.0, speed=1.0)}")
+    return 0
+
+
+def cmd_compile(args) -> int:
+    """Fill the kernels' cache for the chosen methods (a container image, a worker's start)."""
+    from .kernels import CACHE
+    from .runner import compile_kernels
+
+    methods = ["dopri5", "dopri5-rkc", "semi-implicit"] if "all" in args.method else args.method
+    for method in methods:
+        for parallel in ((False, True) if args.parallel else (False,)):
+            seconds = compile_kernels(method, parallel, _compile_reporter(method, False))
+            print(f"{method}{' parallel' if parallel else ''}: ready ({seconds:.1f} s)")
+    print(f"cache: {CACHE.path or CACHE.hint}")
     return 0
 
 
@@ -167,6 +216,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
 
+    k = sub.add_parser("compile", help="compile the kernels into the cache once (for a "
+                       "container image or a worker's start-up)")
+    k.add_argument("--method", nargs="+", default=["dopri5"],
+                   choices=["dopri5", "dopri5-rkc", "semi-implicit", "all"])
+    k.add_argument("--parallel", action="store_true",
+                   help="also the variants on all cores (integrator.parallel)")
+    k.set_defaults(func=cmd_compile)
+
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.add_argument("--show", metavar="NAME", help="also print that scenario's TOML")
     s.set_defaults(func=cmd_scenarios)
@@ -231,3 +288,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # before or after a run's stepper (compiling, writing figures): nothing to keep
+        print("interrupted", file=sys.stderr)
+        return 130
