@@ -52,10 +52,10 @@ def _scratch(sys):
     return new_damping(sys.node_mass, len(sys.thread_i), len(sys.thread_class))
 
 
-def _substep(sys, y, tau):
+def _substep(sys, y, tau, parallel=None):
     n = sys.node_count
     return damping.damping_substep(0.0, tau, 0.0, y, energy_offset(n, sys.slots_per_node), sys,
-                                   _scratch(sys))
+                                   _scratch(sys), parallel)
 
 
 @pytest.mark.parametrize("s", [2, 3, 7, 20, 60])
@@ -210,7 +210,7 @@ def test_parts_give_the_forces_of_all_threads_at_once():
     pulled[sys.thread_i[stretch > 0]] = True
     pulled[sys.thread_j[stretch > 0]] = True
     scale = np.abs(expected).max()
-    for parallel in (False, True):
+    for parallel in (None, True):
         scratch = _scratch(sys)
         rows, _ = damping.run_prepare(parallel, 0.0, 1e-6, 0.0, pos, sys, scratch)
         assert rows >= np.count_nonzero(stretch > 0)
@@ -233,9 +233,9 @@ def test_parallel_substep_is_the_serial_one_bit_for_bit():
     sys, y = _crumpled_net(41, 5)
     n = sys.node_count
     results = []
-    for parallel in (0, 1):
+    for parallel in (None, True):
         y1 = y.copy()
-        evaluations = _substep(sys._replace(parallel_threads=parallel), y1, 2e-4)
+        evaluations = _substep(sys, y1, 2e-4, parallel)
         assert evaluations >= 10
         results.append(y1)
     np.testing.assert_array_equal(results[0], results[1])
@@ -276,20 +276,49 @@ def deployment_rkc(tmp_path_factory):
 def test_deployment_conservation(deployment_rkc, symmetry):
     """The paper's deployment with the split damping: momentum conserved (the sub-flow's
     pair forces are internal), the energy balance closed (its dissipation is booked as the
-    kinetic energy it removes), and the square's symmetry kept as with dopri5: bit-exact
-    until about 1.2 s, then rounding amplified by the snaps, to 1e-5 m through 2.0 s and 5e-4
-    m over the 2.5 s (measured 3.4e-6 and 1.6e-4 m; 1.2e-7 and 5.7e-5 m when the sub-flow
-    summed each node's threads in one order, before its parts, damping.py)."""
+    kinetic energy it removes), and the square's symmetry kept to the method's accuracy.
+
+    The symmetry is not asserted to rounding over the run: the sub-flow sums each node's
+    threads part by part (parts by node index, which no mirror maps onto themselves), and the
+    snaps amplify those roundings chaotically, to different figures on different CPUs (3.4e-6
+    m through 2.0 s on an Intel Xeon, 3.9e-4 m on an AMD EPYC). A single sub-step is mirror
+    symmetric to rounding (:func:`test_substep_is_mirror_symmetric`); the run stays within
+    the 1 cm to which it matches dopri5 (:func:`test_deployment_against_dopri5`)."""
     s = deployment_rkc.summary
     assert s["status"] == "complete"
     assert s["momentum_drift"] < 1e-10
     assert s["energy_balance_error"] < 1e-4
     assert s["damping_evaluations"] > 2 * s["steps_accepted"]
     err = symmetry["mirror_error"](deployment_rkc.node_position, 6)
-    early = deployment_rkc.time <= 2.0
     for op, e in err.items():
-        assert e[early].max() < 1e-5, (op, e[early].max())
-        assert e.max() < 5e-4, (op, e.max())
+        assert e.max() < 1e-2, (op, e.max())
+
+
+@pytest.mark.parametrize("op", ["x", "y", "d"])
+def test_substep_is_mirror_symmetric(deployment_rkc, symmetry, op):
+    """One damping sub-step from an exactly mirror-symmetric state of the deployed net (the
+    run's state at 1.2 s averaged with its image, which addition's commutativity makes
+    exactly symmetric) is symmetric to rounding: the parts change the order of each node's
+    sum, nothing else. Machine-independent: one step, no chaos to amplify it."""
+    from tethernet.model.system import assemble
+
+    model = assemble(tethernet.load_scenario("deployment", {"integrator.method": "dopri5-rkc"}))
+    sys, n = model.system, model.node_count
+    row = int(np.searchsorted(deployment_rkc.time, 1.2))
+    m = {"x": np.diag([-1.0, 1.0, 1.0]), "y": np.diag([1.0, -1.0, 1.0]),
+         "d": np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])}[op]
+    perm = [symmetry["node_image"](i, op, 6) for i in range(n)]
+    pos = deployment_rkc.node_position[row]
+    vel = deployment_rkc.node_velocity[row]
+    pos = 0.5 * (pos + pos[perm] @ m.T)
+    vel = 0.5 * (vel + vel[perm] @ m.T)
+    y = model.y0.copy()
+    y[: 3 * n] = pos.ravel()
+    y[3 * n: 6 * n] = vel.ravel()
+    assert _substep(sys, y, 1e-4) > 0
+    v = y[3 * n: 6 * n].reshape(n, 3)
+    assert np.abs(v - vel).max() > 1e-6  # the threads were stretched: the step did damp
+    assert np.abs(v[perm] @ m.T - v).max() < 1e-12 * np.abs(v).max()
 
 
 def test_deployment_against_dopri5(deployment_rkc, deployment_run):

@@ -1,0 +1,183 @@
+"""The kernels' cache and the driver's pauses (issues 16 and 21): a fresh cache compiles once
+and is loaded after; an edited kernel source never loads a stale entry; nothing writable
+still runs; a run compiles its own method only; the stepper comes back to Python on a budget
+without changing a bit of what it computes; SIGINT and SIGTERM stop a run at once, keeping
+its samples; a tiny contact-event log never stalls a run."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tethernet
+from tethernet import runner
+from tethernet.kernels import KERNELS_DIR
+
+SRC = Path(tethernet.__file__).resolve().parents[1]
+
+# a child process that compiles one small kernel with a callee in another file
+# (semi_implicit.contact_friction calls laws.friction_mu) and prints the compilations it made
+COUNT_COMPILATIONS = textwrap.dedent("""
+    from numba.core import event
+    with event.install_recorder("numba:compile") as rec:
+        from tethernet.kernels import CACHE
+        from tethernet.kernels.semi_implicit import contact_friction
+        contact_friction(1e-4, 0.01, 1e3, 1.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 1.0, 0.3, 0.2, 1e-3)
+    print(sum(1 for _, ev in rec.buffer if ev.is_start), CACHE.path)
+""")
+
+
+def _child(code: str, env: dict, path: Path = SRC, timeout: float = 300):
+    env = {**os.environ, "PYTHONPATH": str(path), **env}
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, timeout=timeout)
+
+
+def _compilations(cache: Path, path: Path = SRC) -> tuple[int, str]:
+    p = _child(COUNT_COMPILATIONS, {"NUMBA_CACHE_DIR": str(cache),
+                                    "TETHERNET_CACHE_DIR": ""}, path)
+    assert p.returncode == 0, p.stderr
+    count, folder = p.stdout.split()
+    return int(count), folder
+
+
+def test_fresh_cache_compiles_once_then_loads(tmp_path):
+    """An empty cache compiles; a second process loads every kernel from it (no compilation),
+    from a folder named by the sources' fingerprint, outside the package."""
+    first, folder = _compilations(tmp_path)
+    assert first >= 2
+    second, again = _compilations(tmp_path)
+    assert second == 0 and again == folder
+    assert Path(folder).parent == tmp_path and any(Path(folder).glob("*.nbi"))
+    assert not Path(folder).is_relative_to(KERNELS_DIR)
+
+
+def test_editing_a_callee_in_another_file_recompiles(tmp_path):
+    """numba's own cache keys an entry on its function's file only, so an edit of a callee in
+    another file would load a stale entry: here the fingerprint of every kernel source moves
+    the cache to a new folder, and the caller compiles again."""
+    copy = tmp_path / "src"
+    shutil.copytree(SRC / "tethernet", copy / "tethernet",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    cache = tmp_path / "cache"
+    assert _compilations(cache, copy)[0] >= 2
+    assert _compilations(cache, copy)[0] == 0
+    laws = copy / "tethernet" / "kernels" / "laws.py"
+    laws.write_text(laws.read_text().replace("def friction_mu(vt, mu_s, mu_k, v_d):",
+                                             "def friction_mu(vt, mu_s, mu_k, v_d):  # edited"))
+    count, folder = _compilations(cache, copy)
+    assert count >= 2
+    assert len(list(cache.glob("kernels-*"))) == 2
+
+
+def test_no_writable_cache_still_runs(tmp_path):
+    """Where no cache folder can be made, the kernels compile in the process, and the reason
+    and what to set are stated (``CACHE.hint``); ``--version`` does not touch numba at all."""
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    env = {"NUMBA_CACHE_DIR": str(blocker / "cache"), "TETHERNET_CACHE_DIR": "",
+           "XDG_CACHE_HOME": str(blocker / "xdg"), "HOME": str(blocker / "home")}
+    p = _child("from tethernet.kernels import CACHE\n"
+               "from tethernet.kernels.laws import friction_mu\n"
+               "print(CACHE.path, friction_mu(0.0, 0.3, 0.2, 1e-3)); print(CACHE.hint)", env)
+    assert p.returncode == 0, p.stderr
+    first, hint = p.stdout.splitlines()
+    assert first == "None 0.3"
+    assert "NUMBA_CACHE_DIR" in hint
+    p = subprocess.run([sys.executable, "-m", "tethernet", "--version"], capture_output=True,
+                       text=True, env={**os.environ, "PYTHONPATH": str(SRC), **env}, timeout=60)
+    assert p.returncode == 0 and "tethernet" in p.stdout, p.stderr
+
+
+def test_a_run_compiles_its_own_method_only():
+    """``compile_kernels`` for dopri5 (serial) compiles neither the semi-implicit stepper nor
+    the damping sub-flow nor the parallel loops: their kernels are not among its
+    specialisations (the method's switches are None, and numba prunes those branches)."""
+    from tethernet.kernels import damping, semi_implicit, threads
+
+    code = textwrap.dedent("""
+        from tethernet.runner import compile_kernels
+        from tethernet.kernels import damping, semi_implicit, threads, dopri
+        compile_kernels("dopri5")
+        print(len(dopri.integrate_to.signatures), len(semi_implicit.integrate_fixed.signatures),
+              len(damping.damping_substep.signatures),
+              len(threads.thread_forces_parallel.signatures))
+    """)
+    p = _child(code, {})
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["1", "0", "0", "0"]
+    assert damping and semi_implicit and threads
+
+
+@pytest.mark.parametrize("method", ["dopri5", "semi-implicit"])
+def test_pauses_change_nothing(tmp_path, monkeypatch, method):
+    """The stepper returning to Python after every few steps (and the samples written at
+    each return) gives the same run, bit for bit, as the default pauses: same steps, same
+    samples, same contact events."""
+    overrides = {"duration": 2.0, "integrator.method": method}
+    plain = tethernet.run("capture", overrides, out=tmp_path / "plain")
+    monkeypatch.setattr(runner, "PAUSE_INTERVAL_S", 1e-7)
+    monkeypatch.setattr(runner, "FLUSH_INTERVAL_S", 0.0)
+    paused = tethernet.run("capture", overrides, out=tmp_path / "paused")
+    for key in ("steps_accepted", "steps_rejected", "rhs_evaluations", "thread_snaps"):
+        assert paused.summary[key] == plain.summary[key], key
+    assert paused.summary["events"] == plain.summary["events"]
+    np.testing.assert_array_equal(paused.time, plain.time)
+    np.testing.assert_array_equal(paused.node_position, plain.node_position)
+    np.testing.assert_array_equal(paused.energy, plain.energy)
+    np.testing.assert_array_equal(paused.contact_events, plain.contact_events)
+
+
+def test_a_one_row_event_log_grows_instead_of_stalling(tmp_path, ground_impact_run):
+    """``output.event_log_capacity = 1`` with many contacts at once (the net landing flat):
+    the log grows (it used to loop forever at its first full flush), and the run is the
+    default run (watchdog: a subprocess with a timeout)."""
+    out = tmp_path / "one-row"
+    p = subprocess.run([sys.executable, "-m", "tethernet", "run", "ground-impact", "-q",
+                        "--no-figures", "--out", str(out), "--set",
+                        "output.event_log_capacity=1"], capture_output=True, text=True,
+                       timeout=240)
+    assert p.returncode == 0, p.stderr
+    r = tethernet.load(out / "results.h5")
+    assert r.summary["steps_accepted"] == ground_impact_run.summary["steps_accepted"]
+    np.testing.assert_array_equal(r.contact_events, ground_impact_run.contact_events)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_the_run_at_once_and_keeps_its_samples(tmp_path, sig):
+    """SIGINT or SIGTERM in the middle of the paper's capture: the run stops within a couple
+    of seconds (the stepper pauses about every 0.2 s), exits 128 + the signal's number with one
+    line and no traceback, and its file keeps the samples up to that time, marked
+    ``interrupted``."""
+    out = tmp_path / "capture"
+    p = subprocess.Popen([sys.executable, "-m", "tethernet", "run", "capture", "-q",
+                          "--no-figures", "--out", str(out)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    results = out / "results.h5"
+    deadline = time.monotonic() + 240
+    while not results.exists() and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.05)
+    time.sleep(1.5)
+    assert p.poll() is None, p.communicate()
+    sent = time.monotonic()
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    waited = time.monotonic() - sent
+    assert p.returncode == 128 + sig, err
+    assert waited < 5.0
+    assert "Traceback" not in err and err.strip().count("\n") == 0, err
+    assert f"by {signal.Signals(sig).name}" in err
+    r = tethernet.load(results)
+    assert r.summary["status"] == "interrupted"
+    assert 0.0 < r.time[-1] < 8.0
+    assert r.summary["simulated_time_s"] >= r.time[-1]
+    assert len(r.time) == len(r.node_position) == len(r.energy)
