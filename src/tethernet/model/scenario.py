@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import tomllib
 import types
 import typing
@@ -402,6 +403,10 @@ def validate(s: Scenario) -> Scenario:
                 if pair_key(a, b) not in pairs:
                     raise ScenarioError(f"contact.self_contact = true: no contact properties "
                                         f"for the pair ({a}, {b}); add a [[contact_pairs]] entry")
+    if s.integrator.max_step < s.integrator.min_step:
+        raise ScenarioError(f"integrator.max_step = {s.integrator.max_step!r} is not allowed: "
+                            "expected a number >= integrator.min_step "
+                            f"({s.integrator.min_step!r})")
     if s.integrator.time_step is not None and s.integrator.method != "semi-implicit":
         raise ScenarioError(f"integrator.time_step = {s.integrator.time_step} is not allowed "
                             f"with integrator.method = {s.integrator.method!r}: a fixed step "
@@ -422,7 +427,9 @@ def validate(s: Scenario) -> Scenario:
 
 
 def _set_path(data: dict, key: str, value) -> None:
-    parts = key.split(".")
+    """Set ``data[key]`` for a dotted key; list items by index, ``debris.0.center.0`` or, as
+    campaign files write it, ``debris.0.center[0]``."""
+    parts = re.sub(r"\[(\d+)\]", r".\1", key).split(".")
     node = data
     for depth, part in enumerate(parts[:-1]):
         where = ".".join(parts[: depth + 1])
