@@ -82,7 +82,9 @@ def _run_one(config: Config, scenario: str, overrides: dict[str, Any], out: str)
     from .runner import run
 
     path = Path(out) / "results.h5"
-    run(scenario, overrides={**overrides, **config.overrides}, out=out, raise_on_failure=False)
+    # only runs that are not complete come here: a failed or shortened one is replaced
+    run(scenario, overrides={**overrides, **config.overrides}, out=out, raise_on_failure=False,
+        force=True)
     return str(path)
 
 
@@ -91,14 +93,14 @@ def _is_complete(path: Path, expected_toml: str | None = None) -> bool:
     not taken for a full study)."""
     if not path.is_file():
         return False
-    try:
-        from .results import load
+    from .results import ResultsFileError, load
 
+    try:
         r = load(path)
-        return r.status == "complete" and (expected_toml is None
-                                           or r.attrs.get("scenario") == expected_toml)
-    except OSError:
+    except ResultsFileError:
         return False
+    return r.status == "complete" and (expected_toml is None
+                                       or r.attrs.get("scenario") == expected_toml)
 
 
 def _worker_init() -> None:

@@ -8,13 +8,22 @@ Layout (axis order as numpy/h5py see it; MATLAB's ``h5read`` reverses it, so
 * ``/contact_events``: one row per contact (compound dataset, see :data:`EVENT_FIELDS`).
 * ``/net``: constants (node mass and radius, threads 1-based, ``beta``).
 * root attributes: ``scenario`` (resolved TOML), ``status`` (``running``, ``complete``,
-  ``failed``), ``message``, the summary figures and the capture events.
+  ``failed``), ``message``, ``pid`` and ``hostname`` of the writing process, the summary
+  figures and the capture events.
+
+The sample datasets carry Fletcher32 checksums: a corrupted chunk is refused on reading
+(:class:`ResultsFileError`). The writer flushes after every appended chunk and checks the
+free space before it, so a full disk ends a run with :class:`NoSpaceError` and a file
+readable up to the last chunk.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import resource
+import socket
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -72,6 +81,30 @@ EVENT_DOC = ("body_a: node number; body_b: node number (self-contact) or -face c
              "peak_normal_force: N; peak_time_s: s")
 
 
+class ResultsFileError(ValueError):
+    """A results file is missing, not a tethernet results file, or corrupt."""
+
+
+class NoSpaceError(OSError):
+    """The disk (or the file-size limit) has no room for the next chunk; the file is closed,
+    marked failed and readable up to the last chunk written."""
+
+
+# room kept free for the HDF5 metadata and the final attributes beyond a chunk's own bytes
+SPACE_MARGIN = 1 << 20
+
+
+def free_space(folder: Path, file_size: int) -> int:
+    """Bytes the run may still write into a file of ``file_size`` bytes in ``folder``: the
+    disk's free space, or less under a file-size limit (``ulimit -f``)."""
+    st = os.statvfs(folder)
+    room = st.f_bavail * st.f_frsize
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit != resource.RLIM_INFINITY:
+        room = min(room, limit - file_size)
+    return room
+
+
 class ResultsWriter:
     """Append samples and contact events to a results file as the run produces them."""
 
@@ -86,6 +119,8 @@ class ResultsWriter:
         f.attrs["scenario_name"] = scenario.name
         f.attrs["status"] = "running"
         f.attrs["message"] = ""
+        f.attrs["pid"] = os.getpid()
+        f.attrs["hostname"] = socket.gethostname()
         f.attrs["axis_order"] = ("numpy order (samples, nodes, xyz); MATLAB h5read returns "
                                  "the reverse")
         g = f.create_group("net")
@@ -104,24 +139,48 @@ class ResultsWriter:
             chunk_rows = max(1, chunk_rows_hint)
             ds = s.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape),
                                   dtype=dtype, chunks=(chunk_rows, *shape),
-                                  compression="lzf", shuffle=True)
+                                  compression="lzf", shuffle=True, fletcher32=True)
             ds.attrs["units"], ds.attrs["description"] = SAMPLE_FIELDS[name]
         ev = f.create_dataset("contact_events", shape=(0,), maxshape=(None,), dtype=EVENT_DTYPE,
                               chunks=(4096,), compression="gzip")
         ev.attrs["description"] = EVENT_DOC
+        self.kept_time = math.nan  # time of the last sample flushed to disk
+        self.file.flush()
+
+    @property
+    def is_open(self) -> bool:
+        return bool(self.file.id)
+
+    def _make_room(self, nbytes: int) -> None:
+        """Raise :class:`NoSpaceError` (closing the file, marked failed) unless ``nbytes``
+        more (plus :data:`SPACE_MARGIN`) fit on the disk."""
+        if free_space(self.path.parent, self.path.stat().st_size) >= nbytes + SPACE_MARGIN:
+            return
+        kept = ("no samples kept" if math.isnan(self.kept_time)
+                else f"results up to t = {self.kept_time:.6g} s kept")
+        message = f"no space left on device writing {self.path}; {kept}"
+        self.file.attrs["status"] = "failed"
+        self.file.attrs["message"] = message
+        self.file.close()
+        raise NoSpaceError(message)
 
     def append_samples(self, arrays: dict[str, np.ndarray], count: int) -> None:
-        for name, arr in arrays.items():
-            if name not in self.file["samples"]:
-                continue
-            ds = self.file["samples"][name]
+        """Append the first ``count`` rows of ``arrays`` and flush them to disk."""
+        group = self.file["samples"]
+        written = {name: arr[:count] for name, arr in arrays.items() if name in group}
+        self._make_room(sum(a.nbytes for a in written.values()))
+        for name, rows in written.items():
+            ds = group[name]
             start = ds.shape[0]
             ds.resize(start + count, axis=0)
-            ds[start:] = arr[:count]
+            ds[start:] = rows
+        self.file.flush()
+        self.kept_time = float(written["time"][-1])
 
     def append_events(self, rows: np.ndarray) -> None:
         if len(rows) == 0:
             return
+        self._make_room(rows.nbytes)
         ds = self.file["contact_events"]
         start = ds.shape[0]
         ds.resize(start + len(rows), axis=0)
@@ -174,24 +233,71 @@ class Results:
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self._cache: dict[str, np.ndarray] = {}
-        with h5py.File(self.path, "r") as f:
+        with self._open() as f:
+            if not {"net", "samples"} <= set(f) or "status" not in f.attrs:
+                raise ResultsFileError(f"{self.path} is an HDF5 file but not a tethernet "
+                                       "results file")
             self.attrs = {k: (v.decode() if isinstance(v, bytes) else v)
                           for k, v in f.attrs.items()}
             self.net = {k: f["net"][k][()] for k in f["net"]}
             self.sample_names = list(f["samples"].keys())
+            self.sample_count = f["samples"]["time"].shape[0]
+
+    def _open(self) -> h5py.File:
+        """The file opened for reading, or :class:`ResultsFileError` saying why not."""
+        if self.path.is_dir():
+            raise ResultsFileError(f"{self.path} is a folder, not a results file (a run's "
+                                   "file is <folder>/results.h5)")
+        if not self.path.exists():
+            raise ResultsFileError(f"{self.path}: no such results file")
+        try:
+            return h5py.File(self.path, "r")
+        except OSError as exc:
+            if "lock" in str(exc):
+                raise ResultsFileError(f"{self.path} is open for writing by a running run; "
+                                       "read it when that run has ended") from None
+            raise ResultsFileError(f"{self.path} is not a readable HDF5 results file "
+                                   f"({_first_line(exc)})") from None
+
+    def _read(self, where: str, index=()):
+        """``/where[index]`` of the file, or :class:`ResultsFileError` if it is corrupt (a
+        failed Fletcher32 checksum, an unreadable chunk)."""
+        with self._open() as f:
+            try:
+                return f[where][index]
+            except (OSError, KeyError) as exc:
+                raise ResultsFileError(f"{self.path} is corrupt: /{where} cannot be read "
+                                       f"({_first_line(exc)})") from None
 
     def __getattr__(self, name):
         if name.startswith("_") or name not in self.__dict__.get("sample_names", ()):
             raise AttributeError(name)
         if name not in self._cache:
-            with h5py.File(self.path, "r") as f:
-                self._cache[name] = f["samples"][name][()]
+            self._cache[name] = self._read(f"samples/{name}")
         return self._cache[name]
 
     def read(self, name: str, index) -> np.ndarray:
         """Read ``/samples/name[index]`` without loading the rest."""
-        with h5py.File(self.path, "r") as f:
-            return f["samples"][name][index]
+        return self._read(f"samples/{name}", index)
+
+    def require_samples(self, what: str) -> None:
+        """Raise :class:`ResultsFileError` if the file holds no samples to ``what``."""
+        if self.sample_count == 0:
+            raise ResultsFileError(f"{self.path} holds no samples to {what} (status "
+                                   f"{self.status}{': ' + self.message if self.message else ''})")
+
+    def writer_gone(self) -> bool:
+        """Whether the file says ``running`` but its writing process, on this host, is dead
+        (killed or crashed: the file keeps the samples up to ``simulated_time_s``)."""
+        if self.status != "running" or self.attrs.get("hostname") != socket.gethostname():
+            return False
+        try:
+            os.kill(int(self.attrs["pid"]), 0)
+        except ProcessLookupError:
+            return True
+        except PermissionError:  # alive, another user's
+            return False
+        return False
 
     @property
     def scenario(self) -> Scenario:
@@ -207,8 +313,7 @@ class Results:
 
     @property
     def contact_events(self) -> dict[str, np.ndarray]:
-        with h5py.File(self.path, "r") as f:
-            rows = f["contact_events"][()]
+        rows = self._read("contact_events")
         return {name: rows[name] for name in EVENT_DTYPE.names}
 
     @property
@@ -218,8 +323,13 @@ class Results:
 
     @property
     def summary(self) -> dict[str, Any]:
+        message = self.message
+        if self.writer_gone():
+            message = (f"the run's process {self.attrs['pid']} on {self.attrs['hostname']} is "
+                       "gone (killed or crashed) without closing the file; samples up to t = "
+                       f"{_float_or_none(self.attrs.get('simulated_time_s')) or 0.0:.6g} s kept")
         out = {"scenario": self.attrs.get("scenario_name"), "status": self.status,
-               "message": self.message}
+               "message": message}
         for k in SUMMARY_KEYS:
             v = self.attrs.get(k)
             out[k] = _float_or_none(v) if not isinstance(v, (np.integer, int)) else int(v)
@@ -234,6 +344,17 @@ def _float_or_none(v):
     return None if math.isnan(v) else v
 
 
+def _first_line(exc: BaseException) -> str:
+    return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+
+
 def load(path: str | Path) -> Results:
-    """Open a results file written by :func:`tethernet.run`."""
+    """Open a results file written by :func:`tethernet.run`.
+
+    Raises
+    ------
+    ResultsFileError
+        The file is missing, a folder, not a tethernet HDF5 results file, or (when an array
+        is read) corrupt.
+    """
     return Results(path)

@@ -218,7 +218,7 @@ def comparison_figures(rows: list[dict[str, Any]], paths: dict[str, Path], out_d
         The files written, in figure order (10a, 10b, 8, 9, 11, 12, 12b, 13, 14); a figure that
         cannot be drawn is skipped with a RuntimeWarning.
     """
-    from ..results import load
+    from ..results import ResultsFileError, load
 
     out_dir = Path(out_dir)
     written: list[Path] = []
@@ -230,7 +230,7 @@ def comparison_figures(rows: list[dict[str, Any]], paths: dict[str, Path], out_d
                 r = load(p)
                 if len(r.time):
                     runs[name] = r
-            except OSError as exc:
+            except ResultsFileError as exc:
                 _skip(f"results of {name}", str(exc))
     labels = {r["config"]: r["label"] for r in rows}
 

@@ -31,18 +31,18 @@ def _progress(label: str):
     return update, lambda: state.get("bar") and state["bar"].close()
 
 
-def _load(path):
+def _load(path, what: str):
     from ..results import load
 
-    if not Path(path).is_file():
-        raise ValueError(f"no results file {path}")
-    return load(path)
+    results = load(path)
+    results.require_samples(what)
+    return results
 
 
 def cmd_animate(args) -> int:
     from .animate import animate
 
-    results = _load(args.results)
+    results = _load(args.results, "animate")
     out = Path(args.out) if args.out else Path(args.results).with_name("animation.mp4")
     update, close = _progress("animate")
     try:
@@ -57,7 +57,7 @@ def cmd_animate(args) -> int:
 def cmd_view(args) -> int:
     from .viewer import view
 
-    results = _load(args.results)
+    results = _load(args.results, "view")
     out = Path(args.out) if args.out else Path(args.results).with_name("view.html")
     print(view(results, out, max_frames=args.max_frames, max_side=args.max_side))
     return 0
@@ -66,7 +66,7 @@ def cmd_view(args) -> int:
 def cmd_export(args) -> int:
     from .export import export_mat, export_vtk
 
-    results = _load(args.results)
+    results = _load(args.results, "export")
     here = Path(args.results).parent
     if args.format == "vtk":
         update, close = _progress("export")
