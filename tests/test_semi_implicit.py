@@ -194,12 +194,12 @@ def test_capture_with_friction_balances_energy_and_bounds_friction(tmp_path):
     assert np.all(ft[touching] <= r.friction_limit[touching] * (1 + 1e-9))
 
 
-def test_divergence_stops_with_a_message_and_keeps_the_samples(tmp_path):
-    """A step far beyond the threads' stability bound (h omega_max = 14) diverges; the run
-    stops naming the time and node, the file is marked failed and keeps the samples so far."""
-    r = tethernet.run("deployment", overrides={**SEMI, "integrator.time_step": 1e-3},
-                      out=tmp_path, raise_on_failure=False)
-    assert r.status == "failed"
-    assert "NaN/inf" in r.message and "node" in r.message
-    assert "integrator.time_step" in r.message
-    assert len(r.time) > 1 and np.all(np.isfinite(r.node_position[:]))
+def test_step_beyond_the_stability_bound_is_refused_before_work(tmp_path):
+    """A step far beyond the threads' stability bound (h omega_max = 14) would diverge or,
+    worse, report garbage as complete: it is refused before any work, naming the bound."""
+    bound = 2 * runner.time_step(assemble(load_scenario("deployment", SEMI)))
+    with pytest.raises(ScenarioError, match="integrator.time_step = 0.001 s") as info:
+        tethernet.run("deployment", overrides={**SEMI, "integrator.time_step": 1e-3},
+                      out=tmp_path)
+    assert f"{bound:.4g} s" in str(info.value)
+    assert not (tmp_path / "results.h5").exists()

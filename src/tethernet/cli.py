@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 
 from .model.scenario import ScenarioError, builtin_names, builtin_path, load_scenario, \
     parse_override
+from .rundir import RunFolderError
 
 
 def _progress_bar(total: float, enabled: bool):
@@ -54,6 +56,8 @@ def _print_summary(summary: dict, stream=sys.stdout) -> None:
 
 
 def cmd_run(args) -> int:
+    from .results import NoSpaceError
+    from .rundir import ANIMATION
     from .runner import IntegrationError, run
 
     overrides = dict(parse_override(item) for item in args.set)
@@ -61,12 +65,13 @@ def cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     update, close = _progress_bar(scenario.duration, sys.stderr.isatty() and not args.quiet)
     try:
-        results = run(scenario, out=out, progress=update)
-    except IntegrationError as exc:
-        close()
+        try:
+            results = run(scenario, out=out, progress=update, force=args.force)
+        finally:
+            close()  # before any message, so that the bar's line ends first
+    except (IntegrationError, NoSpaceError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
-    close()
     print(f"results: {out / 'results.h5'}")
     _print_summary(results.summary)
     if args.figures:
@@ -77,16 +82,19 @@ def cmd_run(args) -> int:
         if scenario.debris:
             from .views import animate
 
-            print(f"animation: {animate(results, out / 'capture.gif', fps=12.0, speed=1.0)}")
+            print(f"animation: {animate(results, out / ANIMATION, fps=12.0, speed=1.0)}")
     return 0
 
 
 def cmd_scenarios(args) -> int:
+    if args.show is not None:  # only the TOML on stdout, so that "> x.toml" is a scenario
+        if args.show not in builtin_names():
+            raise ScenarioError(f"--show {args.show!r} is not a built-in scenario; allowed: "
+                                + ", ".join(builtin_names()))
+        sys.stdout.write(builtin_path(args.show).read_text())
+        return 0
     for name in builtin_names():
-        s = load_scenario(name)
-        print(f"{name:24s} {s.description}")
-        if args.show == name:
-            print(builtin_path(name).read_text())
+        print(f"{name:24s} {load_scenario(name).description}")
     return 0
 
 
@@ -98,7 +106,7 @@ def cmd_summary(args) -> int:
         print(json.dumps(summary, indent=2))
     else:
         _print_summary(summary)
-    return 0
+    return 1 if args.strict and summary["status"] != "complete" else 0
 
 
 def cmd_plot(args) -> int:
@@ -106,6 +114,7 @@ def cmd_plot(args) -> int:
     from .results import load
 
     results = load(args.results)
+    results.require_samples("plot")
     nodes = [int(v) for v in args.nodes.split(",")] if args.nodes else None
     out = Path(args.out) if args.out else Path(args.results).with_name(f"{args.figure}.png")
     path = plots.make_figure(args.figure, results, out, nodes=nodes)
@@ -165,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
                    help="write the run's standard figures beside the results (default on)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--force", action="store_true",
+                   help="replace a run already in the output folder (its results, figures "
+                        "and animation); without it such a folder is refused")
     r.set_defaults(func=cmd_run)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
@@ -174,6 +186,8 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("summary", help="print a results file's figures")
     m.add_argument("results")
     m.add_argument("--json", action="store_true")
+    m.add_argument("--strict", action="store_true",
+                   help="exit 1 unless the run is complete (failed, interrupted, running)")
     m.set_defaults(func=cmd_summary)
 
     from .plots import FIGURES
@@ -227,7 +241,12 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:
-        return args.func(args)
-    except (ScenarioError, ValueError) as exc:
+        code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return code
+    except (ScenarioError, ValueError, RunFolderError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. "tethernet run ... | head -1": stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, as a shell tool killed by the closed pipe

@@ -373,7 +373,7 @@ def run_deployment(out: Path, quick: bool):
     from . import plots
     from .runner import run
 
-    r = run("deployment", out=out)
+    r = run("deployment", out=out, force=True)
     figs = {}
     for fig, name in (("fig05.png", "snapshots"), ("fig06.png", "symmetric-groups"),
                       ("fig07.png", "thread-force")):
@@ -387,7 +387,8 @@ def run_deployment(out: Path, quick: bool):
 def run_ground(out: Path, quick: bool):
     from .runner import run
 
-    return run("ground-impact", overrides={"duration": 0.6} if quick else None, out=out)
+    return run("ground-impact", overrides={"duration": 0.6} if quick else None, out=out,
+               force=True)
 
 
 def run_benches(quick: bool) -> dict[str, Any]:
@@ -420,7 +421,8 @@ def parameter_study(node15_v0: float, study: Path, stream) -> dict[str, Any]:
     base = {"duration": 1.83, "output.interval": 0.01, "output.windows": []}
     for factor in (0.1, 0.17, 0.3, 1.0):
         r = run("capture", overrides={**base, "contact.net_stiffness_factor": factor},
-                out=study / "parameter-study" / f"factor-{factor:g}", raise_on_failure=False)
+                out=study / "parameter-study" / f"factor-{factor:g}", raise_on_failure=False,
+                force=True)
         peak, dur = cmp.first_impact(r)
         c = node_debris_contacts(r, NODE15)
         res["factor"].append((factor, peak, dur, c[0]["v0"] if c else math.nan))
@@ -432,7 +434,7 @@ def parameter_study(node15_v0: float, study: Path, stream) -> dict[str, Any]:
         res["alpha"].append((alpha, b["peak_force_N"], b["restitution"]))
     r = run("capture", overrides={"duration": 2.0, "output.interval": 0.01,
                                   "output.windows": [], "contact.geometry": "faces"},
-            out=study / "parameter-study" / "faces", raise_on_failure=False)
+            out=study / "parameter-study" / "faces", raise_on_failure=False, force=True)
     ev = r.contact_events
     res["faces"] = {"status": r.status, "at_195": active_contacts(ev, 1.95),
                     "most": most_contacts(ev, 1.85, 2.0),

@@ -18,7 +18,9 @@ from .kernels.state import new_damping, new_memory, new_work
 from .model.scenario import Scenario, load_scenario
 from .model.net import highest_natural_frequency_bound
 from .model.system import Model, assemble
+from .precheck import check_resources, check_time_step
 from .results import EVENT_DTYPE, Results, ResultsWriter, energy_total, recorded
+from .rundir import claimed
 
 log = logging.getLogger(__name__)
 
@@ -284,8 +286,11 @@ def momentum_drift(model: Model, momentum: np.ndarray, velocity0: np.ndarray,
 
 def run(scenario: str | Path | Scenario | dict, overrides: dict[str, Any] | None = None,
         out: str | Path = "runs/out", progress: Callable[[float], None] | None = None,
-        raise_on_failure: bool = True) -> Results:
+        raise_on_failure: bool = True, force: bool = False) -> Results:
     """Run a scenario and write ``out/results.h5``.
+
+    Before any work, the run is checked against the machine (memory, disk: see
+    :mod:`tethernet.precheck`) and ``out`` is claimed for it (see :mod:`tethernet.rundir`).
 
     Parameters
     ----------
@@ -300,17 +305,36 @@ def run(scenario: str | Path | Scenario | dict, overrides: dict[str, Any] | None
     raise_on_failure
         Raise :class:`IntegrationError` when the integration fails (the file is kept,
         marked ``failed``); otherwise return the partial results.
+    force
+        Replace a run already in ``out`` (its results, figures and animation); without it
+        such a folder raises :class:`tethernet.rundir.RunFolderError`.
+
+    Raises
+    ------
+    ScenarioError
+        A bad setting, or a run beyond the machine's memory or disk.
+    RunFolderError
+        ``out`` is not a writable folder, is in use by another run, or holds a run.
+    NoSpaceError
+        The disk filled during the run (the file is kept up to its last chunk).
     """
-    return run_model(assemble(load_scenario(scenario, overrides)), Path(out), progress,
-                     raise_on_failure)
+    s = load_scenario(scenario, overrides)
+    check_resources(s, Path(out))
+    return run_model(assemble(s), Path(out), progress, raise_on_failure, force)
 
 
 def run_model(model: Model, out: Path, progress: Callable[[float], None] | None = None,
-              raise_on_failure: bool = True) -> Results:
+              raise_on_failure: bool = True, force: bool = False) -> Results:
     """Run an assembled model into ``out/results.h5`` (see :func:`run`)."""
     s = model.scenario
-    path = Path(out) / "results.h5"
-    if s.integrator.method == "scipy":
+    check_time_step(s, model.net)
+    with claimed(Path(out), force) as folder:
+        return _run_claimed(model, folder / "results.h5", progress, raise_on_failure)
+
+
+def _run_claimed(model: Model, path: Path, progress: Callable[[float], None] | None,
+                 raise_on_failure: bool) -> Results:
+    if model.scenario.integrator.method == "scipy":
         from .reference import run_scipy
 
         return run_scipy(model, path, progress, raise_on_failure)
@@ -334,8 +358,9 @@ def marked_failed_if_interrupted(writer: ResultsWriter):
     try:
         yield
     except BaseException as exc:
-        writer.set_attrs(status="failed", message=f"interrupted: {exc!r}")
-        writer.close()
+        if writer.is_open:  # a full disk has closed it already, marked failed
+            writer.set_attrs(status="failed", message=f"interrupted: {exc!r}")
+            writer.close()
         raise
 
 

@@ -79,7 +79,9 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
     out = Path(keep) if keep else Path(tempfile.mkdtemp(
         prefix=f"tethernet-{run_name(task['run'])}-"))
     try:
-        results = run(task["base"], overrides=task["overrides"], out=out, raise_on_failure=True)
+        # a kept folder of an unfinished point (a resumed campaign) is run again
+        results = run(task["base"], overrides=task["overrides"], out=out, raise_on_failure=True,
+                      force=True)
         row.update(run_metrics(results))
         row["status"], row["error"] = "ok", ""
     except (ScenarioError, IntegrationError) as exc:
