@@ -326,8 +326,7 @@ def run(scenario: str | Path | Scenario | dict, overrides: dict[str, Any] | None
 def run_model(model: Model, out: Path, progress: Callable[[float], None] | None = None,
               raise_on_failure: bool = True, force: bool = False) -> Results:
     """Run an assembled model into ``out/results.h5`` (see :func:`run`)."""
-    s = model.scenario
-    check_time_step(s, model.net)
+    check_time_step(model.scenario, model.net)
     with claimed(Path(out), force) as folder:
         return _run_claimed(model, folder / "results.h5", progress, raise_on_failure)
 
