@@ -312,6 +312,8 @@ def test_bracket_index_override_is_the_dotted_one():
     ("deployment", ["duration=1e300"], "duration = 1e+300 s"),
     ("deployment", ["output.interval=1e-9"], "output.interval = 1e-09 s gives 2.5e+09 samples"),
     ("deployment", ["net.nodes_per_side=10000"], "net.nodes_per_side = 10000 gives"),
+    ("deployment", ["output.chunk_samples=1000000000"],
+     "output.chunk_samples = 1000000000 buffers that many samples"),
     ("capture", ["integrator.method=semi-implicit", "integrator.time_step=1e-3"],
      "beyond the semi-implicit stability bound 2 / omega_max = 0.0001434 s"),
 ])

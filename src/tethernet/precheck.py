@@ -62,25 +62,33 @@ def _free_disk(folder: Path) -> int:
 
 
 def check_resources(s: Scenario, out: Path) -> None:
-    """Refuse a run whose net and samples do not fit the memory, or whose samples
-    (uncompressed) do not fit the free disk at ``out``."""
+    """Refuse a run whose net, stop times and sample buffer do not fit the memory, or whose
+    samples (uncompressed) do not fit the free disk at ``out``."""
     ns = s.net.nodes_per_side
     nodes, threads = ns * ns + 4, 2 * ns * (ns - 1) + 4
+
+    def row_bytes(names) -> int:
+        return sum(fixed + nodes * per_node + threads * per_thread
+                   for fixed, per_node, per_thread in (SAMPLE_BYTES[n] for n in names))
+
     samples = sample_count(s)
-    net_memory = nodes * NODE_BYTES
-    sample_memory = samples * STOP_BYTES
+    # the buffer holds every dataset; automatic chunks (0: at most 16 MB, see
+    # runner.sample_rows) are left out
+    buffer_rows = s.output.chunk_samples
+    memory = {
+        f"net.nodes_per_side = {ns} gives {nodes} nodes: lower it": nodes * NODE_BYTES,
+        f"duration = {s.duration:g} s with output.interval = {s.output.interval:g} s gives "
+        f"{samples:.4g} samples: shorten duration or raise output.interval":
+            samples * STOP_BYTES,
+        f"output.chunk_samples = {s.output.chunk_samples} buffers that many samples: lower it "
+        "(0: automatic)": buffer_rows * row_bytes(SAMPLE_BYTES)}
     available = available_memory()
-    if net_memory + sample_memory > available:
-        cause = (f"net.nodes_per_side = {ns} gives {nodes} nodes: lower it"
-                 if net_memory >= sample_memory else
-                 f"duration = {s.duration:g} s with output.interval = {s.output.interval:g} s"
-                 f" gives {samples:.4g} samples: shorten duration or raise output.interval")
-        raise ScenarioError(f"the run needs about {_gb(net_memory + sample_memory)} of memory,"
-                            f" more than the {_gb(available)} available: {cause}")
-    written = [name for name in SAMPLE_BYTES if recorded(s, name)
-               and (s.debris or name not in DEBRIS_CONTACT_FIELDS)]
-    row = sum(fixed + nodes * per_node + threads * per_thread
-              for fixed, per_node, per_thread in (SAMPLE_BYTES[n] for n in written))
+    if sum(memory.values()) > available:
+        raise ScenarioError(f"the run needs about {_gb(sum(memory.values()))} of memory, more "
+                            f"than the {_gb(available)} available: "
+                            f"{max(memory, key=memory.get)}")
+    row = row_bytes(name for name in SAMPLE_BYTES if recorded(s, name)
+                    and (s.debris or name not in DEBRIS_CONTACT_FIELDS))
     free = _free_disk(out)
     if samples * row > free:
         raise ScenarioError(f"the run's samples need about {_gb(samples * row)} on disk "
