@@ -182,12 +182,16 @@ def test_full_disk_ends_the_run_and_keeps_the_samples(tmp_path):
 # -- 3. integrity -------------------------------------------------------------------------
 
 def flip_bytes(path: Path, dataset: str, count: int = 64) -> None:
-    """Overwrite ``count`` bytes in the middle of the first stored chunk of ``dataset``."""
+    """Invert ``count`` bytes in the middle of the first stored chunk of ``dataset``."""
     with h5py.File(path, "r") as f:
         info = f[dataset].id.get_chunk_info(0)
+    assert info.size > count
+    start = info.byte_offset + info.size // 2 - count // 2
     with open(path, "r+b") as fh:
-        fh.seek(info.byte_offset + info.size // 2 - count // 2)
-        fh.write(bytes(b ^ 0xFF for b in fh.read(count)[:count]).ljust(count, b"\0"))
+        fh.seek(start)
+        flipped = bytes(b ^ 0xFF for b in fh.read(count))
+        fh.seek(start)
+        fh.write(flipped)
 
 
 def test_corrupted_samples_are_refused(finished, tmp_path):
