@@ -42,6 +42,12 @@ def _child(code: str, env: dict, path: Path = SRC, timeout: float = 300):
                           env=env, timeout=timeout)
 
 
+def _assert_same_events(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
 def _compilations(cache: Path, path: Path = SRC) -> tuple[int, str]:
     p = _child(COUNT_COMPILATIONS, {"NUMBA_CACHE_DIR": str(cache),
                                     "TETHERNET_CACHE_DIR": ""}, path)
@@ -98,24 +104,34 @@ def test_no_writable_cache_still_runs(tmp_path):
     assert p.returncode == 0 and "tethernet" in p.stdout, p.stderr
 
 
-def test_a_run_compiles_its_own_method_only():
-    """``compile_kernels`` for dopri5 (serial) compiles neither the semi-implicit stepper nor
-    the damping sub-flow nor the parallel loops: their kernels are not among its
-    specialisations (the method's switches are None, and numba prunes those branches)."""
-    from tethernet.kernels import damping, semi_implicit, threads
-
-    code = textwrap.dedent("""
-        from tethernet.runner import compile_kernels
-        from tethernet.kernels import damping, semi_implicit, threads, dopri
-        compile_kernels("dopri5")
-        print(len(dopri.integrate_to.signatures), len(semi_implicit.integrate_fixed.signatures),
-              len(damping.damping_substep.signatures),
-              len(threads.thread_forces_parallel.signatures))
-    """)
-    p = _child(code, {})
+@pytest.mark.slow
+def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
+    """A first run with an empty cache says at once that it compiles, and compiles dopri5's
+    kernels only: no semi-implicit stepper, damping sub-flow or parallel loop reaches the
+    cache (the method's switches are None, and numba prunes those branches before typing). A
+    second process then compiles nothing (counted by numba's compile events)."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "TETHERNET_CACHE_DIR": ""}
+    p = subprocess.run([sys.executable, "-m", "tethernet", "run", "deployment", "-q",
+                        "--no-figures", "--set", "duration=0.05", "--out",
+                        str(tmp_path / "run")], capture_output=True, text=True, env=env,
+                       timeout=900)
     assert p.returncode == 0, p.stderr
-    assert p.stdout.split() == ["1", "0", "0", "0"]
-    assert damping and semi_implicit and threads
+    assert p.stderr.startswith("compiling the dopri5 kernels once")
+    (folder,) = (tmp_path / "cache").glob("kernels-*")
+    cached = {f.name.split("-")[0] for f in folder.glob("*.nbi")}
+    assert {"dopri.advance", "dopri.integrate_to", "rhs.rhs"} <= cached
+    unused = {name for name in cached if name.startswith(("semi_implicit.", "damping."))
+              or "parallel" in name}
+    assert not unused
+    code = ("from numba.core import event\n"
+            "from tethernet.runner import compile_kernels\n"
+            "with event.install_recorder('numba:compile') as rec:\n"
+            "    compile_kernels('dopri5')\n"
+            "print(len(rec.buffer))")
+    again = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env=env, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.split() == ["0"]
 
 
 @pytest.mark.parametrize("method", ["dopri5", "semi-implicit"])
@@ -125,8 +141,8 @@ def test_pauses_change_nothing(tmp_path, monkeypatch, method):
     samples, same contact events."""
     overrides = {"duration": 2.0, "integrator.method": method}
     plain = tethernet.run("capture", overrides, out=tmp_path / "plain")
-    monkeypatch.setattr(runner, "PAUSE_INTERVAL_S", 1e-7)
-    monkeypatch.setattr(runner, "FLUSH_INTERVAL_S", 0.0)
+    monkeypatch.setattr(runner, "PAUSE_INTERVAL_S", 1e-7)  # a step or a few per call
+    monkeypatch.setattr(runner, "FLUSH_INTERVAL_S", 0.05)
     paused = tethernet.run("capture", overrides, out=tmp_path / "paused")
     for key in ("steps_accepted", "steps_rejected", "rhs_evaluations", "thread_snaps"):
         assert paused.summary[key] == plain.summary[key], key
@@ -134,7 +150,7 @@ def test_pauses_change_nothing(tmp_path, monkeypatch, method):
     np.testing.assert_array_equal(paused.time, plain.time)
     np.testing.assert_array_equal(paused.node_position, plain.node_position)
     np.testing.assert_array_equal(paused.energy, plain.energy)
-    np.testing.assert_array_equal(paused.contact_events, plain.contact_events)
+    _assert_same_events(paused.contact_events, plain.contact_events)
 
 
 def test_a_one_row_event_log_grows_instead_of_stalling(tmp_path, ground_impact_run):
@@ -149,7 +165,7 @@ def test_a_one_row_event_log_grows_instead_of_stalling(tmp_path, ground_impact_r
     assert p.returncode == 0, p.stderr
     r = tethernet.load(out / "results.h5")
     assert r.summary["steps_accepted"] == ground_impact_run.summary["steps_accepted"]
-    np.testing.assert_array_equal(r.contact_events, ground_impact_run.contact_events)
+    _assert_same_events(r.contact_events, ground_impact_run.contact_events)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
