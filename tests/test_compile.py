@@ -111,7 +111,7 @@ def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     cache (the method's switches are None, and numba prunes those branches before typing). A
     second process then compiles nothing (counted by numba's compile events)."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "TETHERNET_CACHE_DIR": ""}
-    p = subprocess.run([sys.executable, "-m", "tethernet", "run", "deployment", "-q",
+    p = subprocess.run([sys.executable, "-m", "tethernet", "run", "deployment",
                         "--no-figures", "--set", "duration=0.05", "--out",
                         str(tmp_path / "run")], capture_output=True, text=True, env=env,
                        timeout=900)

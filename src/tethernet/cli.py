@@ -162,6 +162,9 @@ def cmd_plot(args) -> int:
     from . import plots
     from .results import load
 
+    if args.figure not in plots.FIGURES:
+        raise ValueError(f"--figure {args.figure!r} is not a figure; allowed: "
+                         f"{', '.join(sorted(plots.FIGURES))}")
     results = load(args.results)
     results.require_samples("plot")
     nodes = [int(v) for v in args.nodes.split(",")] if args.nodes else None
@@ -206,8 +209,16 @@ def cmd_compare(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    import typing
+
     from . import __version__
-    from .kernels.laws import FRICTION_MODELS, NORMAL_MODELS
+    from .model.scenario import ContactConfig
+
+    # the choices from the scenario's own fields: the parser imports neither numba nor
+    # matplotlib, so that every command starts at once
+    hints = typing.get_type_hints(ContactConfig)
+    normal_models, friction_models = typing.get_args(hints["normal"]), \
+        typing.get_args(hints["friction"])
 
     p = argparse.ArgumentParser(prog="tethernet", description="Tether-net simulator for "
                                 "space-debris capture (Botta, Sharf, Misra 2017 and beyond).")
@@ -247,11 +258,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="exit 1 unless the run is complete (failed, interrupted, running)")
     m.set_defaults(func=cmd_summary)
 
-    from .plots import FIGURES
-
     f = sub.add_parser("plot", help="make one of the paper's figures from a results file")
     f.add_argument("results")
-    f.add_argument("--figure", required=True, choices=sorted(FIGURES))
+    f.add_argument("--figure", required=True, help="a figure name (tethernet plot FILE "
+                   "--figure help lists them)")
     f.add_argument("--out", help="image file (default beside the results)")
     f.add_argument("--nodes", help="comma-separated node numbers (paper numbering)")
     f.set_defaults(func=cmd_plot)
@@ -268,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_compare)
 
     i = sub.add_parser("impact", help="single-impact calibration bench")
-    i.add_argument("--model", default="hunt_crossley", choices=sorted(NORMAL_MODELS))
+    i.add_argument("--model", default="hunt_crossley", choices=sorted(normal_models))
     i.add_argument("--speed", type=float, default=1.0, help="approach speed, m/s")
     i.add_argument("--body", default="inner-node", choices=["inner-node", "corner-mass"])
     i.add_argument("--against", default="plane", choices=["plane", "sphere"])
@@ -277,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     i.set_defaults(func=cmd_impact)
 
     d = sub.add_parser("drag", help="friction calibration bench (a node dragged on the ground)")
-    d.add_argument("--friction", default="bristle", choices=sorted(FRICTION_MODELS))
+    d.add_argument("--friction", default="bristle", choices=sorted(friction_models))
     d.add_argument("--rate", type=float, default=0.05, help="pull rate, N/s")
     d.add_argument("--json", action="store_true")
     d.set_defaults(func=cmd_drag)

@@ -18,18 +18,15 @@ prunes the branch ``if x is None`` before typing), so a run compiles only its me
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
 import sys
 import tempfile
+from importlib.metadata import version
 from pathlib import Path
 from typing import NamedTuple
-
-import numba
-import numpy as np
-from numba import njit
-from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
 
 KERNELS_DIR = Path(__file__).resolve().parent
 # fingerprint folders kept beside the current one (other checkouts, earlier versions)
@@ -43,7 +40,9 @@ def source_fingerprint(folder: Path = KERNELS_DIR) -> str:
     for path in sorted(folder.glob("*.py")):
         h.update(path.name.encode())
         h.update(path.read_bytes())
-    h.update(f"numba {numba.__version__} numpy {np.__version__} {sys.version}".encode())
+    # the versions from the packages' metadata: locating the cache imports no numba, so that
+    # the command line can say at once whether it will compile
+    h.update(f"numba {version('numba')} numpy {version('numpy')} {sys.version}".encode())
     return h.hexdigest()
 
 
@@ -107,35 +106,39 @@ def compiled_marker(variant: str) -> Path | None:
     return None if CACHE.path is None else Path(CACHE.path) / f"compiled-{variant}"
 
 
-class _KernelLocator(_CacheLocator):
-    """Every kernel in :data:`CACHE`'s folder, stamped with the fingerprint."""
+@functools.cache
+def _function_cache_class():
+    """numba's function cache with one locator: every kernel in :data:`CACHE`'s folder,
+    stamped with the fingerprint."""
+    from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
 
-    def __init__(self, py_func):
-        self._lineno = py_func.__code__.co_firstlineno
+    class KernelLocator(_CacheLocator):
+        def __init__(self, py_func):
+            self._lineno = py_func.__code__.co_firstlineno
 
-    def ensure_cache_path(self):
-        os.makedirs(CACHE.path, exist_ok=True)
+        def ensure_cache_path(self):
+            os.makedirs(CACHE.path, exist_ok=True)
 
-    def get_cache_path(self):
-        return CACHE.path
+        def get_cache_path(self):
+            return CACHE.path
 
-    def get_source_stamp(self):
-        return CACHE.fingerprint
+        def get_source_stamp(self):
+            return CACHE.fingerprint
 
-    def get_disambiguator(self):
-        return str(self._lineno)
+        def get_disambiguator(self):
+            return str(self._lineno)
 
-    @classmethod
-    def from_function(cls, py_func, py_file):
-        return cls(py_func)
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            return cls(py_func)
 
+    class KernelCacheImpl(CompileResultCacheImpl):
+        _locator_classes = [KernelLocator]
 
-class _KernelCacheImpl(CompileResultCacheImpl):
-    _locator_classes = [_KernelLocator]
+    class KernelFunctionCache(FunctionCache):
+        _impl_class = KernelCacheImpl
 
-
-class _KernelFunctionCache(FunctionCache):
-    _impl_class = _KernelCacheImpl
+    return KernelFunctionCache
 
 
 def kernel(fn=None, **options):
@@ -148,12 +151,14 @@ def kernel(fn=None, **options):
     touches is counted up and down on each call, which cost about 3 us of the 3.3 us of a
     right-hand-side evaluation of the paper's net.
     """
+    from numba import njit
+
     options = {"_nrt": False, **options, "cache": False}
 
     def decorate(f):
         dispatcher = njit(**options)(f)
         if CACHE.path is not None:
-            dispatcher._cache = _KernelFunctionCache(dispatcher.py_func)
+            dispatcher._cache = _function_cache_class()(dispatcher.py_func)
         return dispatcher
 
     return decorate if fn is None else decorate(fn)

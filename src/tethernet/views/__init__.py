@@ -13,8 +13,16 @@ Command line: ``tethernet animate``, ``tethernet view``, ``tethernet export`` (s
 plotly for the viewer, meshio for VTK, imageio-ffmpeg for MP4; GIF and .mat need none.
 """
 
-from .animate import NetAnimation, animate
-from .export import export_mat, export_vtk
-from .viewer import view
+# imported on first use, so that the command line's parser (views/cli.py) loads no matplotlib
+_PUBLIC = {"NetAnimation": "animate", "animate": "animate", "export_mat": "export",
+           "export_vtk": "export", "view": "viewer"}
 
-__all__ = ["NetAnimation", "animate", "export_mat", "export_vtk", "view"]
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+    raise AttributeError(f"module 'tethernet.views' has no attribute {name!r}")

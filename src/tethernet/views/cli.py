@@ -94,8 +94,9 @@ def _positive(kind):
 
 
 def add_cli(subparsers) -> None:
-    """Register ``animate``, ``view`` and ``export`` on the main parser's subparsers."""
-    from .animate import VIEWS
+    """Register ``animate``, ``view`` and ``export`` on the main parser's subparsers (the
+    choices of ``--view`` are checked by :func:`animate`, so that the parser loads no
+    matplotlib)."""
 
     a = subparsers.add_parser(
         "animate", help="movie of a run (MP4 or GIF): net coloured by tension, debris, "
@@ -111,7 +112,7 @@ def add_cli(subparsers) -> None:
     a.add_argument("--speed", type=_positive(float), default=None,
                    help="simulated seconds per wall second, e.g. 0.25 for 4x slow motion "
                         "(default: real time, faster if that needs more than --max-frames)")
-    a.add_argument("--view", choices=sorted(VIEWS), default="iso",
+    a.add_argument("--view", default="iso",
                    help="camera: iso, side (along +Y) or top (down -Z); default iso")
     a.add_argument("--dpi", type=_positive(float), default=None,
                    help="resolution of the 8 x 6 in frames (default 100 for MP4, 80 for GIF)")
