@@ -182,7 +182,8 @@ def compile_kernels(method: str = "dopri5", parallel: bool = False,
         "integrator": {"method": method},
         "output": {"interval": 1e-3}})
     with _compile_progress(variant_name(method, parallel), progress):
-        _drive(assemble(tiny), None, None, key)
+        if _drive(assemble(tiny), None, None, key)[-1]:
+            raise KeyboardInterrupt  # a signal while compiling: it stops the run to come
     _compiled[key] = time.perf_counter() - t0
     if marker is not None:
         with contextlib.suppress(OSError):
