@@ -14,7 +14,7 @@ plotly for the viewer, meshio for VTK, imageio-ffmpeg for MP4; GIF and .mat need
 """
 
 # imported on first use, so that the command line's parser (views/cli.py) loads no matplotlib
-_PUBLIC = {"NetAnimation": "animate", "animate": "animate", "export_mat": "export",
+_PUBLIC = {"NetAnimation": "movie", "animate": "movie", "export_mat": "export",
            "export_vtk": "export", "view": "viewer"}
 
 __all__ = sorted(_PUBLIC)

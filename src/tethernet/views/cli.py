@@ -40,7 +40,7 @@ def _load(path, what: str):
 
 
 def cmd_animate(args) -> int:
-    from .animate import animate
+    from .movie import animate
 
     results = _load(args.results, "animate")
     out = Path(args.out) if args.out else Path(args.results).with_name("animation.mp4")
