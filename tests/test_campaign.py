@@ -21,6 +21,8 @@ from tethernet.campaign.report import campaign_report, probability_bins, wilson_
 from tethernet.campaign.spec import from_dict, run_overrides
 from tethernet.campaign.table import TIME_COLUMNS, read_table
 
+pytestmark = pytest.mark.slow  # campaigns of whole runs in worker processes
+
 # shortened captures: first contact at 1.82 s, no friction, about 1 s of CPU each
 SHORT = {"duration": 2.0, "contact": {"friction": "none"}}
 

@@ -9,6 +9,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow  # the command in a process of its own
+
 SUMMARY_KEYS = {"simulated_time_s", "wall_time_s", "compile_time_s", "steps_accepted",
                 "steps_rejected", "rhs_evaluations", "momentum_drift", "energy_balance_error",
                 "events"}

@@ -15,6 +15,8 @@ from tethernet import compare as cmp
 from tethernet import report
 from tethernet.plots.comparison import comparison_figures
 
+pytestmark = pytest.mark.slow  # the model comparison's whole runs
+
 CONFIGS = tuple(c for c in cmp.CONFIGS if c.name in ("hunt_crossley-none", "linear-bristle"))
 # first contact is at 1.8225 s: node 15's first impact (0.13 ms) is over well before 1.9 s
 SHORT = dict(report.QUICK_OVERRIDES)  # the report resumes exactly this study

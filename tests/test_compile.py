@@ -56,6 +56,7 @@ def _compilations(cache: Path, path: Path = SRC) -> tuple[int, str]:
     return int(count), folder
 
 
+@pytest.mark.slow
 def test_fresh_cache_compiles_once_then_loads(tmp_path):
     """An empty cache compiles; a second process loads every kernel from it (no compilation),
     from a folder named by the sources' fingerprint, outside the package."""
@@ -67,6 +68,7 @@ def test_fresh_cache_compiles_once_then_loads(tmp_path):
     assert not Path(folder).is_relative_to(KERNELS_DIR)
 
 
+@pytest.mark.slow
 def test_editing_a_callee_in_another_file_recompiles(tmp_path):
     """numba's own cache keys an entry on its function's file only, so an edit of a callee in
     another file would load a stale entry: here the fingerprint of every kernel source moves
@@ -134,14 +136,15 @@ def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     assert again.stdout.split() == ["0"]
 
 
-@pytest.mark.parametrize("method", ["dopri5", "semi-implicit"])
+@pytest.mark.parametrize("method", ["dopri5", pytest.param("semi-implicit",
+                                                            marks=pytest.mark.slow)])
 def test_pauses_change_nothing(tmp_path, monkeypatch, method):
     """The stepper returning to Python after every few steps (and the samples written at
     each return) gives the same run, bit for bit, as the default pauses: same steps, same
     samples, same contact events."""
     overrides = {"duration": 2.0, "integrator.method": method}
     plain = tethernet.run("capture", overrides, out=tmp_path / "plain")
-    monkeypatch.setattr(runner, "PAUSE_INTERVAL_S", 1e-7)  # a step or a few per call
+    monkeypatch.setattr(runner, "PAUSE_INTERVAL_S", 2e-3)  # hundreds of pauses
     monkeypatch.setattr(runner, "FLUSH_INTERVAL_S", 0.05)
     paused = tethernet.run("capture", overrides, out=tmp_path / "paused")
     for key in ("steps_accepted", "steps_rejected", "rhs_evaluations", "thread_snaps"):
@@ -153,6 +156,7 @@ def test_pauses_change_nothing(tmp_path, monkeypatch, method):
     _assert_same_events(paused.contact_events, plain.contact_events)
 
 
+@pytest.mark.slow
 def test_a_one_row_event_log_grows_instead_of_stalling(tmp_path, ground_impact_run):
     """``output.event_log_capacity = 1`` with many contacts at once (the net landing flat):
     the log grows (it used to loop forever at its first full flush), and the run is the
@@ -168,6 +172,7 @@ def test_a_one_row_event_log_grows_instead_of_stalling(tmp_path, ground_impact_r
     _assert_same_events(r.contact_events, ground_impact_run.contact_events)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_stops_the_run_at_once_and_keeps_its_samples(tmp_path, sig):
     """SIGINT or SIGTERM in the middle of the paper's capture: the run stops within a couple

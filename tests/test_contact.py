@@ -126,6 +126,7 @@ def test_capture_friction_respects_coulomb(capture_short_bristle_run):
         np.testing.assert_allclose(ft[slip], lim[slip], rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_full_capture_closure(capture_full_run, capture_short_run):
     """SPEC 12/13: the full 8 s capture (Hunt-Crossley, no friction) closes: all four corner
     masses within Rcyl/2 of the axis at about 4.7 s (here between 4.5 and 5.0 s); the first

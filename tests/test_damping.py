@@ -16,6 +16,8 @@ from tethernet.model.scenario import ScenarioError
 from tethernet.model.system import assemble
 from tethernet.runner import new_stepper
 
+pytestmark = pytest.mark.slow  # the dopri5-rkc damping sub-flow: its own compilation and whole runs
+
 
 def _stability_polynomial(s, z):
     """``R(z) = a_s + b_s T_s(w0 + w1 z)``, ``b_s = T_s''(w0) / T_s'(w0)^2``,

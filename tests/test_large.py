@@ -12,6 +12,8 @@ from tethernet.model.materials import effective_young_modulus
 from tethernet.model.system import assemble
 from tethernet.runner import evaluate_rhs
 
+pytestmark = pytest.mark.slow  # large nets
+
 
 def _all_pairs_contact_force(model, pos, vel):
     """Hunt-Crossley sphere-sphere forces of every touching pair, by brute force (Eqs. 7-15)."""

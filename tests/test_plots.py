@@ -16,6 +16,8 @@ from tethernet.plots.common import (central_node, node_indices, read_nodes, tang
 from tethernet.plots.deployment import default_groups
 from tethernet.plots.snapshots import default_times
 
+pytestmark = pytest.mark.slow  # figures of whole runs
+
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 FIRST_CONTACT = 1.8225  # s, capture first contact (SPEC 13: about 1.8 s)
 

@@ -24,6 +24,8 @@ from tethernet.model.scenario import builtin_path, load_scenario, parse_override
 from tethernet.results import ResultsFileError
 from tethernet.rundir import RunFolderError, claimed
 
+pytestmark = pytest.mark.slow  # every failure case in a process of its own
+
 SHORT = ["--set", "duration=0.05", "--no-figures", "-q"]
 
 

@@ -17,6 +17,8 @@ from tethernet.model.scenario import ScenarioError, load_scenario
 from tethernet.model.system import assemble
 from tethernet.results import energy_total
 
+pytestmark = pytest.mark.slow  # the semi-implicit stepper: its own compilation and whole runs
+
 SEMI = {"integrator.method": "semi-implicit"}
 # h, m, k_b, c_b of the hand checks: h k_b / m = 1e-3 * 1e8 * 1e-5 = 1, so the implicit
 # stick denominator is 1 + (h/m) c + h^2 k / m = 2 without damping

@@ -119,6 +119,7 @@ def test_adds_to_existing_forces():
     np.testing.assert_allclose(force, [[1 + K * 0.01, 1, 1], [1 - K * 0.01, 1, 1]], rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_parallel_thread_forces_match_serial():
     """Issue 5: the race-free parallel thread forces (part by part, each part summing on its own
     nodes only: its threads, and its ends of the threads it shares with another part) are

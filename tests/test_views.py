@@ -25,6 +25,8 @@ from tethernet.views._common import FrameReader, pick_rows
 from tethernet.views.cli import add_cli
 from tethernet.views.viewer import build_figure, frame_rows, shown_net
 
+pytestmark = pytest.mark.slow  # movies, the viewer and exports of whole runs
+
 CHROMIUM = os.environ.get("TETHERNET_CHROMIUM", "/usr/bin/chromium")
 
 
