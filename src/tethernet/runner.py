@@ -191,6 +191,18 @@ def compile_kernels(method: str = "dopri5", parallel: bool = False,
     return _compiled[key]
 
 
+def compile_for(scenarios) -> float:
+    """:func:`compile_kernels` for every method, serial or on all cores, that the runs of
+    ``scenarios`` use (a campaign's parent fills the cache before its workers start)."""
+    seen: dict[tuple, float] = {}
+    for s in scenarios:
+        key = (s.integrator.method, s.integrator.parallel, s.net.nodes_per_side)
+        if key not in seen and s.integrator.method != "scipy":
+            parallel = bool(s.integrator.parallel and assemble(s).system.parallel_threads)
+            seen[key] = compile_kernels(s.integrator.method, parallel)
+    return sum(seen.values())
+
+
 def variant_name(method: str, parallel: bool) -> str:
     return f"{method}{'-parallel' if parallel else ''}"
 

@@ -468,9 +468,11 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, executor: st
         stop_on_sigterm = None
     try:
         if tasks:
-            from ..runner import compile_kernels
+            from ..model.scenario import load_scenario
+            from ..runner import compile_for
 
-            compile_kernels()  # fill numba's cache once, before any worker starts
+            # fill the kernels' cache once, for every method the runs use, before any worker
+            compile_for(load_scenario(t["base"], t["overrides"]) for t in tasks)
             _run_tasks(tasks, executor, workers, scheduler, on_row, on_flight, worker)
     except KeyboardInterrupt:
         interrupted = True
