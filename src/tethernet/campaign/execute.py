@@ -148,6 +148,17 @@ def _watch_parent(parent: int) -> None:
             os._exit(1)
 
 
+def _loadable(tasks: list[dict]):
+    """The scenarios of the tasks that load (a bad point fails in its own run, not here)."""
+    from ..model.scenario import ScenarioError, load_scenario
+
+    for t in tasks:
+        try:
+            yield load_scenario(t["base"], t["overrides"])
+        except ScenarioError:
+            continue
+
+
 def _init_worker(parent: int) -> None:
     """Process-pool initializer: no Ctrl-C tracebacks (the parent stops us), exit with the
     parent, one numba thread (already in the environment, inherited from the parent), kernels
@@ -468,11 +479,10 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, executor: st
         stop_on_sigterm = None
     try:
         if tasks:
-            from ..model.scenario import load_scenario
             from ..runner import compile_for
 
             # fill the kernels' cache once, for every method the runs use, before any worker
-            compile_for(load_scenario(t["base"], t["overrides"]) for t in tasks)
+            compile_for(_loadable(tasks))
             _run_tasks(tasks, executor, workers, scheduler, on_row, on_flight, worker)
     except KeyboardInterrupt:
         interrupted = True
