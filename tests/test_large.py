@@ -112,3 +112,22 @@ def test_large_net_beta_is_reproducible():
     a = assemble(tethernet.load_scenario("capture-large-41")).system.beta
     b = assemble(tethernet.load_scenario("capture-large-41")).system.beta
     assert a == b
+
+
+def test_parallel_run_loaded_from_the_cache(tmp_path):
+    """capture-large (integrator.parallel, 12 964 threads: the parallel loops) for 0.01 s in
+    two processes, the second loading every kernel from the cache: both complete with the
+    same steps (loaded parallel code needs numba's thread pool started by hand; without it
+    the second process crashed)."""
+    import subprocess
+    import sys
+
+    steps = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        p = subprocess.run([sys.executable, "-m", "tethernet", "run", "capture-large", "-q",
+                            "--no-figures", "--set", "duration=0.01", "--out", str(out)],
+                           capture_output=True, text=True, timeout=900)
+        assert p.returncode == 0, p.stderr
+        steps.append(tethernet.load(out / "results.h5").summary["steps_accepted"])
+    assert steps[0] == steps[1] > 0

@@ -263,6 +263,9 @@ class Results:
         """``/where[index]`` of the file, or :class:`ResultsFileError` if it is corrupt (a
         failed Fletcher32 checksum, an unreadable chunk)."""
         with self._open() as f:
+            if where not in f:
+                raise ResultsFileError(f"{self.path} has no /{where} (a sample dataset the "
+                                       "run did not record: see output.record)")
             try:
                 return f[where][index]
             except (OSError, KeyError) as exc:

@@ -339,6 +339,12 @@ def _drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float
     since they last were, and a SIGINT or SIGTERM stops the run. Returns ``(status, st, mem,
     y, wall, signum)``, ``signum`` the signal that stopped it, or 0."""
     fixed, split, parallel = switch if switch is not None else model_switches(model)
+    if parallel is not None:
+        import numba
+
+        # starts numba's thread pool, which compiled code loaded from the cache does not
+        # (its parallel loops then crashed)
+        numba.get_num_threads()
     mem, work = new_memory_and_work(model)
     st = new_stepper(model)
     smp = new_samples(model, sample_rows(model))
