@@ -104,7 +104,13 @@ def new_stepper(model: Model) -> dopri.Stepper:
 
 def switches(method: str, parallel: bool) -> tuple:
     """The compiled stepper's compile-time switches ``(fixed, split, parallel)`` of a method
-    (kernels/dopri.py): each True, or None where the method does not use it."""
+    (kernels/dopri.py): each True, or None where the method does not use it. For ``parallel``
+    it starts numba's thread pool, which numba starts when it compiles a parallel loop but not
+    when it loads one from the cache (the loop then crashed)."""
+    if parallel:
+        import numba
+
+        numba.get_num_threads()
     on = lambda flag: True if flag else None  # noqa: E731
     return (on(method == "semi-implicit"), on(method in ("dopri5-rkc", "semi-implicit")),
             on(parallel))
@@ -339,12 +345,6 @@ def _drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float
     since they last were, and a SIGINT or SIGTERM stops the run. Returns ``(status, st, mem,
     y, wall, signum)``, ``signum`` the signal that stopped it, or 0."""
     fixed, split, parallel = switch if switch is not None else model_switches(model)
-    if parallel is not None:
-        import numba
-
-        # starts numba's thread pool, which compiled code loaded from the cache does not
-        # (its parallel loops then crashed)
-        numba.get_num_threads()
     mem, work = new_memory_and_work(model)
     st = new_stepper(model)
     smp = new_samples(model, sample_rows(model))
