@@ -73,12 +73,7 @@ def run_scipy(model: Model, path: str | Path, progress=None,
         return dydt
 
     def flush():
-        count = int(smp.count[0])
-        if count:
-            writer.append_samples({k: getattr(smp, k) for k in smp._fields if k != "count"},
-                                  count)
-        smp.count[0] = 0
-        smp.node_thread_force_peak[0, :] = 0.0
+        runner.flush_samples(model, writer, st, mem, smp, time.perf_counter() - t_wall)
 
     def sample(t, y):
         dopri.record_sample(t, np.ascontiguousarray(y, dtype=np.float64), sys, mem, work, st,

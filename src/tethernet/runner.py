@@ -317,7 +317,8 @@ def _signals_noted():
             signal.signal(sig, handler)
 
 
-def _flush(model: Model, writer: ResultsWriter | None, st, mem, smp, wall: float) -> None:
+def flush_samples(model: Model, writer: ResultsWriter | None, st, mem, smp,
+                  wall: float) -> None:
     """Write the buffered samples and contact events, and the summary so far, and empty the
     buffers (the thread-force peak held for the next sample moves to the buffer's first
     row)."""
@@ -367,7 +368,7 @@ def _drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float
                 budget = int(min(max(budget * PAUSE_INTERVAL_S / max(now - t_call, 1e-6),
                                      budget / 10, 1), budget * 10))
             if status != dopri.PAUSED or caught or now - flushed >= FLUSH_INTERVAL_S:
-                _flush(model, writer, st, mem, smp, now - t_wall)
+                flush_samples(model, writer, st, mem, smp, now - t_wall)
                 flushed = now
             if status == dopri.LOG_FULL and \
                     dopri.active_contact_count(model.system, mem) + 1 > len(mem.log_a):
