@@ -17,9 +17,12 @@ import argparse
 import json
 import time
 
-from tethernet import runner
-from tethernet.kernels import dopri
-from tethernet.kernels.semi_implicit import integrate_fixed
+from tethernet.drivers import buffers
+from tethernet.kernels import layout
+from tethernet.kernels.memory import active_contact_count
+from tethernet.kernels.steppers import drive
+from tethernet.kernels.steppers.dopri5 import integrate_to
+from tethernet.kernels.steppers.verlet import integrate_fixed
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
 
@@ -50,12 +53,12 @@ def main(argv: list[str] | None = None) -> int:
     end = model.scenario.duration if args.until is None else min(args.until,
                                                                   model.scenario.duration)
     n = model.node_count
-    mem, work = runner.new_memory_and_work(model)
-    st = runner.new_stepper(model)
-    smp = runner.new_samples(model, 1)
+    mem, work = buffers.new_memory_and_work(model)
+    st = buffers.new_stepper(model)
+    smp = buffers.new_samples(model, 1)
     y = model.y0.copy()
-    fixed, split, parallel = runner.model_switches(model)
-    status = dopri.start(y, model.system, mem, work, st, fixed, parallel)
+    fixed, split, parallel = buffers.model_switches(model)
+    status = drive.start(y, model.system, mem, work, st, fixed, split, parallel)
     print(f"{args.scenario}: {n} nodes, {model.net.thread_count} threads, "
           f"method {model.scenario.integrator.method}")
     print(f"{'t (s)':>7} {'accepted/s':>11} {'rejected/s':>11} {'snaps/s':>9} "
@@ -68,27 +71,27 @@ def main(argv: list[str] | None = None) -> int:
         t = min(end, t + args.interval)
         while True:  # a full contact-event log returns early: count it, empty it, go on
             if fixed is None:
-                status = dopri.integrate_to(t, y, model.system, mem, work, st, smp, split,
-                                            parallel)
+                status = integrate_to(t, y, model.system, mem, work, st, smp, split, parallel)
             else:
-                status = integrate_fixed(t, y, model.system, mem, work, st, smp, parallel)
+                status = integrate_fixed(t, y, model.system, mem, work, st, smp, split,
+                                         parallel)
             contacts += int(mem.log_count[0])  # contacts that ended
             mem.log_count[0] = 0
-            if status != dopri.LOG_FULL:
+            if status != layout.LOG_FULL:
                 break
         d = st.counters - before
         before = st.counters.copy()
         dt = args.interval
-        print(f"{t:7.2f} {d[dopri.ACCEPTED] / dt:11.0f} {d[dopri.REJECTED] / dt:11.0f} "
-              f"{d[dopri.THREAD_SNAPS] / dt:9.0f} {d[dopri.ONSET_RETRIES]:11d} "
-              f"{contacts + int(dopri.active_contact_count(model.system, mem)):9d} "
+        print(f"{t:7.2f} {d[layout.ACCEPTED] / dt:11.0f} {d[layout.REJECTED] / dt:11.0f} "
+              f"{d[layout.THREAD_SNAPS] / dt:9.0f} {d[layout.ONSET_RETRIES]:11d} "
+              f"{contacts + int(active_contact_count(model.system, mem)):9d} "
               f"{time.perf_counter() - wall0:9.1f}", flush=True)
     if status < 0:
-        print(f"integration failed (status {status}) at t = {st.fail[0]:.6g} s")
+        print(f"integration failed (status {status}) at t = {st.fail[layout.FAIL_TIME]:.6g} s")
         return 1
     c = st.counters
-    print(f"total: {c[dopri.ACCEPTED]} accepted, {c[dopri.REJECTED]} rejected, "
-          f"{c[dopri.RHS_EVALUATIONS]} right-hand sides, {c[dopri.THREAD_SNAPS]} snaps")
+    print(f"total: {c[layout.ACCEPTED]} accepted, {c[layout.REJECTED]} rejected, "
+          f"{c[layout.RHS_EVALUATIONS]} right-hand sides, {c[layout.THREAD_SNAPS]} snaps")
     return 0
 
 

@@ -29,7 +29,8 @@ import scipy
 import tethernet
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
-from tethernet.runner import compile_kernels, time_step
+from tethernet.drivers.buffers import time_step
+from tethernet.drivers.compiled import compile_kernels
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import run_baseline  # noqa: E402

@@ -25,15 +25,16 @@ from tethernet.kernels.memory import find_candidates
 from tethernet.kernels.rhs import rhs
 from tethernet.model.net import highest_natural_frequency_bound
 from tethernet.model.system import assemble
-from tethernet.runner import compile_kernels, model_switches, new_memory_and_work
+from tethernet.drivers.buffers import model_switches, new_memory_and_work
+from tethernet.drivers.compiled import compile_kernels
 
 CASES = {6: "capture", 21: "capture-large-21", 41: "capture-large-41", 81: "capture-large"}
 
 
 @kernel
-def _evaluate(t, y, dydt, sys, mem, work, reps, parallel):
+def _evaluate(t, y, dydt, system, mem, work, reps, split, parallel):
     for _ in range(reps):
-        rhs(t, y, dydt, sys, mem, work, parallel)
+        rhs(t, y, dydt, system, mem, work, split, parallel)
 
 
 def rhs_cost(model, y) -> float:
@@ -43,11 +44,11 @@ def rhs_cost(model, y) -> float:
     if sys.self_contact:
         find_candidates(y, sys, mem, work)
     dydt = np.zeros_like(y)
-    parallel = model_switches(model)[2]
-    _evaluate(0.0, y, dydt, sys, mem, work, 2, parallel)
+    _, split, parallel = model_switches(model)
+    _evaluate(0.0, y, dydt, sys, mem, work, 2, split, parallel)
     reps = max(20, int(2e5 / model.node_count))
     t0 = time.perf_counter()
-    _evaluate(0.0, y, dydt, sys, mem, work, reps, parallel)
+    _evaluate(0.0, y, dydt, sys, mem, work, reps, split, parallel)
     return (time.perf_counter() - t0) / reps
 
 

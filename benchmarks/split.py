@@ -32,7 +32,8 @@ import numpy as np
 import tethernet
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
-from tethernet.runner import compile_kernels, time_step
+from tethernet.drivers.buffers import time_step
+from tethernet.drivers.compiled import compile_kernels
 
 # label: integrator settings. The first is the reference the others are compared against;
 # the last measures how far dopri5 itself moves when only its tolerance changes.

@@ -13,7 +13,7 @@ import pytest
 import tethernet
 from tethernet.model.net import corner_signs
 from tethernet.model.scenario import load_scenario
-from tethernet.runner import compile_kernels
+from tethernet.drivers.compiled import compile_kernels
 
 CORNER_SIGNS = tuple(corner_signs())
 

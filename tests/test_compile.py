@@ -19,18 +19,18 @@ import numpy as np
 import pytest
 
 import tethernet
-from tethernet import runner
+from tethernet.drivers import compiled
 from tethernet.kernels import KERNELS_DIR
 
 SRC = Path(tethernet.__file__).resolve().parents[1]
 
 # a child process that compiles one small kernel with a callee in another file
-# (semi_implicit.contact_friction calls laws.friction_mu) and prints the compilations it made
+# (verlet.contact_friction calls laws.friction_mu) and prints the compilations it made
 COUNT_COMPILATIONS = textwrap.dedent("""
     from numba.core import event
     with event.install_recorder("numba:compile") as rec:
         from tethernet.kernels import CACHE
-        from tethernet.kernels.semi_implicit import contact_friction
+        from tethernet.kernels.steppers.verlet import contact_friction
         contact_friction(1e-4, 0.01, 1e3, 1.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 1.0, 0.3, 0.2, 1e-3)
     print(sum(1 for _, ev in rec.buffer if ev.is_start), CACHE.path)
 """)
@@ -121,12 +121,12 @@ def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     assert p.stderr.startswith("compiling the dopri5 kernels once")
     (folder,) = (tmp_path / "cache").glob("kernels-*")
     cached = {f.name.split("-")[0] for f in folder.glob("*.nbi")}
-    assert {"dopri.advance", "dopri.integrate_to", "rhs.rhs"} <= cached
-    unused = {name for name in cached if name.startswith(("semi_implicit.", "damping."))
+    assert {"drive.advance", "dopri5.integrate_to", "rhs.rhs"} <= cached
+    unused = {name for name in cached if name.startswith(("verlet.", "rkc."))
               or "parallel" in name}
     assert not unused
     code = ("from numba.core import event\n"
-            "from tethernet.runner import compile_kernels\n"
+            "from tethernet.drivers.compiled import compile_kernels\n"
             "with event.install_recorder('numba:compile') as rec:\n"
             "    compile_kernels('dopri5')\n"
             "print(len(rec.buffer))")
@@ -144,8 +144,8 @@ def test_pauses_change_nothing(tmp_path, monkeypatch, method):
     samples, same contact events."""
     overrides = {"duration": 2.0, "integrator.method": method}
     plain = tethernet.run("capture", overrides, out=tmp_path / "plain")
-    monkeypatch.setattr(runner, "PAUSE_INTERVAL_S", 2e-3)  # hundreds of pauses
-    monkeypatch.setattr(runner, "FLUSH_INTERVAL_S", 0.05)
+    monkeypatch.setattr(compiled, "PAUSE_INTERVAL_S", 2e-3)  # hundreds of pauses
+    monkeypatch.setattr(compiled, "FLUSH_INTERVAL_S", 0.05)
     paused = tethernet.run("capture", overrides, out=tmp_path / "paused")
     for key in ("steps_accepted", "steps_rejected", "rhs_evaluations", "thread_snaps"):
         assert paused.summary[key] == plain.summary[key], key

@@ -10,6 +10,9 @@ import pytest
 
 import tethernet
 from tethernet import benches, runner
+from tethernet.drivers import buffers
+from tethernet.kernels import layout
+from tethernet.kernels.steppers import drive, dopri5
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
 
@@ -261,10 +264,10 @@ def _pressed_node(press_n: float, lift_speed: float = 0.0):
     model = assemble(load_scenario(data), net=bodies,
                      state=(np.array([[0.0, 0.0, r - depth]]), np.array([[0.0, 0.0, lift_speed]])),
                      allow_initial_contact=True)
-    mem, work = runner.new_memory_and_work(model)
-    st = runner.new_stepper(model)
+    mem, work = buffers.new_memory_and_work(model)
+    st = buffers.new_stepper(model)
     y = model.y0.copy()
-    assert runner.dopri.start(y, model.system, mem, work, st, None, None) == runner.dopri.DONE
+    assert drive.start(y, model.system, mem, work, st, None, None, None) == layout.DONE
     return model, y, mem, work, st
 
 
@@ -275,8 +278,8 @@ def test_bristle_tolerance_follows_the_contact_load(press_n):
     ``bristle_atol``: the bench's resting node keeps the floor (1e-13 m), a node pressed by
     50 N gets 1e-4 * 0.19 * 50 N / 1.05e8 N/m ~ 9e-12 m."""
     model, y, mem, work, st = _pressed_node(press_n)
-    smp = runner.new_samples(model, 2)
-    runner.dopri.integrate_to(2e-3, y, model.system, mem, work, st, smp, None, None)
+    smp = buffers.new_samples(model, 2)
+    dopri5.integrate_to(2e-3, y, model.system, mem, work, st, smp, None, None)
     n = model.node_count
     bristle = slice(6 * n, 6 * n + 3)
     fn = work.slot_fn[0]
@@ -299,8 +302,8 @@ def test_bristle_tolerance_returns_to_the_floor_when_the_contact_ends():
     model, y, mem, work, st = _pressed_node(50.0, lift_speed=2.0)
     n = model.node_count
     assert st.atol[6 * n] > 50 * model.scenario.integrator.bristle_atol
-    smp = runner.new_samples(model, 2)
-    runner.dopri.integrate_to(5e-3, y, model.system, mem, work, st, smp, None, None)
+    smp = buffers.new_samples(model, 2)
+    dopri5.integrate_to(5e-3, y, model.system, mem, work, st, smp, None, None)
     assert mem.slot_active[0] == 0 and y[2] > model.system.node_radius[0]
     assert np.all(st.atol[6 * n: 6 * n + 3] == model.scenario.integrator.bristle_atol)
 

@@ -1,5 +1,5 @@
 """The threads' damping as a Runge-Kutta-Chebyshev sub-flow (``integrator.method =
-"dopri5-rkc"``, kernels/damping.py)."""
+"dopri5-rkc"``, kernels/steppers/rkc.py)."""
 
 from __future__ import annotations
 
@@ -10,11 +10,12 @@ import pytest
 from numpy.polynomial import chebyshev
 
 import tethernet
-from tethernet.kernels import damping
-from tethernet.kernels.state import energy_offset, net_parts, new_damping
+from tethernet.kernels.steppers import rkc as damping
+from tethernet.kernels.layout import energy_offset
+from tethernet.kernels.state import net_parts, new_damping
 from tethernet.model.scenario import ScenarioError
 from tethernet.model.system import assemble
-from tethernet.runner import new_stepper
+from tethernet.drivers.buffers import new_stepper
 
 pytestmark = pytest.mark.slow  # the dopri5-rkc damping sub-flow: its own compilation and whole runs
 
@@ -56,7 +57,7 @@ def _scratch(sys):
 
 def _substep(sys, y, tau, parallel=None):
     n = sys.node_count
-    return damping.damping_substep(0.0, tau, 0.0, y, energy_offset(n, sys.slots_per_node), sys,
+    return damping.damping_substep(0.0, tau, 0.0, y, energy_offset.py_func(n, sys.slots_per_node), sys,
                                    _scratch(sys), parallel)
 
 
@@ -157,7 +158,7 @@ def test_random_net_conserves_momenta():
     p0 = (m * vel).sum(axis=0)
     l0 = (m * np.cross(pos, vel)).sum(axis=0)
     ke0 = 0.5 * float((m * vel**2).sum())
-    e_at = energy_offset(n, sys.slots_per_node)
+    e_at = energy_offset.py_func(n, sys.slots_per_node)
     assert _substep(sys, y, 1e-4) >= 5
     vel = y[3 * n: 6 * n].reshape(n, 3)
     np.testing.assert_allclose((m * vel).sum(axis=0), p0, rtol=0, atol=1e-12 * np.abs(p0).max())
@@ -262,7 +263,6 @@ def test_method_is_validated():
 def test_stepper_has_scratch_only_when_split():
     split = assemble(tethernet.load_scenario("capture", {"integrator.method": "dopri5-rkc"}))
     plain = assemble(tethernet.load_scenario("capture"))
-    assert split.system.damping_split == 1 and plain.system.damping_split == 0
     assert new_stepper(split).damp.buf.shape == (5, split.node_count, 3)
     assert new_stepper(plain).damp.buf.size == 0
 

@@ -9,6 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from tethernet import runner
+from tethernet.drivers.buffers import evaluate_rhs
 from tethernet.model.net import Net
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
@@ -181,7 +182,7 @@ def scipy_reference(deployment_half_second):
     model = deployment_half_second
     n = model.node_count
     t_eval = np.linspace(0.0, 0.5, 501)
-    sol = solve_ivp(lambda t, y: runner.evaluate_rhs(model, t, y), (0.0, 0.5), model.y0,
+    sol = solve_ivp(lambda t, y: evaluate_rhs(model, t, y), (0.0, 0.5), model.y0,
                     method="RK45", rtol=1e-10, atol=1e-10, t_eval=t_eval)
     assert sol.status == 0
     return t_eval, sol.y[: 3 * n].T.reshape(len(t_eval), n, 3)
@@ -215,7 +216,7 @@ def test_evaluate_rhs_is_newton(deployment_half_second):
     vel = rng.normal(scale=0.1, size=(n, 3))
     y[: 3 * n] = pos.ravel()
     y[3 * n: 6 * n] = vel.ravel()
-    dydt = runner.evaluate_rhs(model, 0.0, y)
+    dydt = evaluate_rhs(model, 0.0, y)
     force = np.zeros((n, 3))
     beta = model.system.beta
     for i, j, l0, k in zip(net.thread_i, net.thread_j, net.thread_rest_length,

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import tethernet
-from tethernet.kernels.state import bristle_offset
+from tethernet.kernels.layout import bristle_offset
 from tethernet.model.materials import effective_young_modulus
 from tethernet.model.system import assemble
-from tethernet.runner import evaluate_rhs
+from tethernet.drivers.buffers import evaluate_rhs
 
 pytestmark = pytest.mark.slow  # large nets
 
@@ -97,7 +97,7 @@ def test_large_scenarios_assemble():
         assert m.net.thread_count == 2 * ns * (ns - 1) + 4
         assert 1e-3 < m.system.beta < 1e-2
         assert len(m.y0) == 6 * m.node_count + 3 * m.node_count + 4
-        assert bristle_offset(m.node_count) == 6 * m.node_count
+        assert bristle_offset.py_func(m.node_count) == 6 * m.node_count
     s = tethernet.load_scenario("capture-large")
     assert s.net.nodes_per_side == 81 and s.debris[0].radius == 1.95
     assert s.debris[0].height == 10.4

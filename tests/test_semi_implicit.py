@@ -11,8 +11,9 @@ import pytest
 from scipy.optimize import brentq
 
 import tethernet
-from tethernet import benches, runner
-from tethernet.kernels.semi_implicit import contact_friction
+from tethernet import benches
+from tethernet.drivers.buffers import time_step
+from tethernet.kernels.steppers.verlet import contact_friction
 from tethernet.model.scenario import ScenarioError, load_scenario
 from tethernet.model.system import assemble
 from tethernet.results import energy_total
@@ -70,12 +71,12 @@ def test_default_time_step_is_half_the_threads_bound():
     k = np.zeros(sys.node_count)
     np.add.at(k, sys.thread_i, sys.thread_stiffness)
     np.add.at(k, sys.thread_j, sys.thread_stiffness)
-    assert runner.time_step(paper) == pytest.approx(1 / math.sqrt(np.max(2 * k / sys.node_mass)),
+    assert time_step(paper) == pytest.approx(1 / math.sqrt(np.max(2 * k / sys.node_mass)),
                                                     rel=1e-12)
-    assert runner.time_step(paper) == pytest.approx(7.17e-5, rel=1e-2)
+    assert time_step(paper) == pytest.approx(7.17e-5, rel=1e-2)
     large = assemble(load_scenario("capture-large", SEMI))
-    assert runner.time_step(large) == pytest.approx(1.79e-5, rel=1e-2)
-    assert runner.time_step(assemble(load_scenario("capture"))) == 0.0
+    assert time_step(large) == pytest.approx(1.79e-5, rel=1e-2)
+    assert time_step(assemble(load_scenario("capture"))) == 0.0
 
 
 # -- whole runs -------------------------------------------------------------------------------
@@ -91,7 +92,7 @@ def test_free_flight_conserves_momentum(free_flight):
     linear momentum to rounding, and angular momentum about the centre of mass to 1e-6."""
     r = free_flight
     assert r.status == "complete"
-    step = runner.time_step(assemble(load_scenario("free-flight", SEMI)))
+    step = time_step(assemble(load_scenario("free-flight", SEMI)))
     assert r.summary["time_step_s"] == pytest.approx(step, rel=1e-15)
     # 30 sample intervals of 0.01 s, each ending in a step cut to land on its sample
     assert r.summary["steps_accepted"] == 30 * math.ceil(0.01 / step)
@@ -134,7 +135,7 @@ def test_deployment_energy_balance_is_second_order(deployment, tmp_path):
     lost at the threads' snaps) and four times better at half the step: the error is the
     step's, O(h^2), not a bookkeeping gap."""
     e1 = deployment.summary["energy_balance_error"]
-    half = runner.time_step(assemble(load_scenario("deployment", SEMI))) / 2
+    half = time_step(assemble(load_scenario("deployment", SEMI))) / 2
     r = tethernet.run("deployment", overrides={**SEMI, "integrator.time_step": half},
                       out=tmp_path)
     e2 = r.summary["energy_balance_error"]
@@ -199,7 +200,7 @@ def test_capture_with_friction_balances_energy_and_bounds_friction(tmp_path):
 def test_step_beyond_the_stability_bound_is_refused_before_work(tmp_path):
     """A step far beyond the threads' stability bound (h omega_max = 14) would diverge or,
     worse, report garbage as complete: it is refused before any work, naming the bound."""
-    bound = 2 * runner.time_step(assemble(load_scenario("deployment", SEMI)))
+    bound = 2 * time_step(assemble(load_scenario("deployment", SEMI)))
     with pytest.raises(ScenarioError, match="integrator.time_step = 0.001 s") as info:
         tethernet.run("deployment", overrides={**SEMI, "integrator.time_step": 1e-3},
                       out=tmp_path)

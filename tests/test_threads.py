@@ -130,7 +130,7 @@ def test_parallel_thread_forces_match_serial():
 
     import tethernet
     from tethernet.model.system import PARALLEL_THREADS_MIN, assemble
-    from tethernet.runner import evaluate_rhs
+    from tethernet.drivers.buffers import evaluate_rhs
 
     base = assemble(tethernet.load_scenario("capture-large-41", {
         "debris": [], "contact.self_contact": False, "integrator.parallel": True}))
@@ -155,7 +155,7 @@ def test_parallel_thread_forces_match_serial():
 
 
 def test_count_snaps_counts_changes_of_state_and_updates_it():
-    from tethernet.kernels.dopri import count_snaps
+    from tethernet.kernels.threads import count_snaps
 
     taut = np.array([1, 1, 0, 0], np.int8)
     # thread 0 went slack, 1 stays taut, 2 stays slack, 3 snapped taut

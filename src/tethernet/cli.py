@@ -124,7 +124,7 @@ def cmd_run(args) -> int:
 def cmd_compile(args) -> int:
     """Fill the kernels' cache for the chosen methods (a container image, a worker's start)."""
     from .kernels import CACHE
-    from .runner import compile_kernels
+    from .drivers.compiled import compile_kernels
 
     methods = ["dopri5", "dopri5-rkc", "semi-implicit"] if "all" in args.method else args.method
     for method in methods:

@@ -117,7 +117,7 @@ def run_configs(configs, out: Path, scenario: str = "capture",
 
     Prints one line per run as it starts and as it ends.
     """
-    from .runner import compile_kernels
+    from .drivers.compiled import compile_kernels
 
     from .model.scenario import load_scenario
 

@@ -19,7 +19,7 @@ a time in a fresh single-worker pool, and the one that kills it again is recorde
 
 Workers run one numba thread each (``NUMBA_NUM_THREADS=1`` in their environment, set before
 they import numba) and load the kernels from numba's on-disk cache, filled once by
-:func:`tethernet.runner.compile_kernels` in the parent before any worker starts.
+:func:`tethernet.drivers.compiled.compile_kernels` in the parent before any worker starts.
 """
 
 from __future__ import annotations
@@ -169,7 +169,7 @@ def _init_worker(parent: int) -> None:
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
                      name="watch-parent").start()
     os.environ.update(WORKER_ENV)
-    from ..runner import compile_kernels
+    from ..drivers.compiled import compile_kernels
 
     compile_kernels()
 
@@ -479,7 +479,7 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, executor: st
         stop_on_sigterm = None
     try:
         if tasks:
-            from ..runner import compile_for
+            from ..drivers.compiled import compile_for
 
             # fill the kernels' cache once, for every method the runs use, before any worker
             compile_for(_loadable(tasks))

@@ -1,7 +1,7 @@
 """Compiled kernels (numba): floats and arrays in SI units, no I/O, no allocation.
 
 Every kernel is cached on disk (:data:`CACHE`) in one folder per *fingerprint* of the kernels'
-sources: the SHA-256 of every ``kernels/*.py`` with numba's and numpy's versions. An edited
+sources: the SHA-256 of every ``kernels/**/*.py`` with numba's and numpy's versions. An edited
 kernel, or an edited callee in another file (which numba's own cache, keyed on each function's
 own file, would miss), starts a new folder, so a stale entry is never loaded; numba's index
 key adds the CPU (its name and features) and each entry's argument types. The folder lies
@@ -34,11 +34,11 @@ KEPT_FOLDERS = 3
 
 
 def source_fingerprint(folder: Path = KERNELS_DIR) -> str:
-    """SHA-256 (hex) of the kernels' sources (``*.py`` of ``folder``, by name) and of the
-    numba, numpy and Python versions that compile them."""
+    """SHA-256 (hex) of the kernels' sources (every ``*.py`` under ``folder``, by relative
+    path) and of the numba, numpy and Python versions that compile them."""
     h = hashlib.sha256()
-    for path in sorted(folder.glob("*.py")):
-        h.update(path.name.encode())
+    for path in sorted(folder.rglob("*.py")):
+        h.update(path.relative_to(folder).as_posix().encode())
         h.update(path.read_bytes())
     # the versions from the packages' metadata: locating the cache imports no numba, so that
     # the command line can say at once whether it will compile
@@ -102,7 +102,7 @@ CACHE = locate_cache()
 
 def compiled_marker(variant: str) -> Path | None:
     """The file that says the kernels of ``variant`` (a method's name) are all in the cache
-    (written by ``runner.compile_kernels``); None where nothing is cached."""
+    (written by ``drivers.compiled.compile_kernels``); None where nothing is cached."""
     return None if CACHE.path is None else Path(CACHE.path) / f"compiled-{variant}"
 
 

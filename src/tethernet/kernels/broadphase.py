@@ -1,4 +1,4 @@
-"""Sphere-sphere contact detection among all nodes with a uniform hash grid (SPEC 6).
+"""Sphere-sphere contact detection among all nodes with a uniform hash grid (docs/model.md §6).
 
 Cells have the size of the largest sphere diameter, so two touching spheres lie in the same
 or in neighbouring cells; nodes are bucketed by a hash of their cell with a counting sort, so

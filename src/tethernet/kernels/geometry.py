@@ -1,4 +1,4 @@
-"""Contact geometry between a node's sphere and a static debris body (SPEC 6).
+"""Contact geometry between a node's sphere and a static debris body (docs/model.md §6).
 
 Every function returns ``(delta, nx, ny, nz, face)``: the penetration (m, positive in
 contact, ``-inf`` where a face does not apply), the unit normal pointing out of the debris, and
@@ -52,7 +52,7 @@ def _perpendicular(ax, ay, az):
 @kernel
 def cylinder_closest_point(px, py, pz, radius_node, cx, cy, cz, ax, ay, az, rc, hh):
     """Sphere against the solid cylinder (centre ``c``, unit axis ``a``, radius ``rc``,
-    half-height ``hh``), the ``closest_point`` mode of SPEC 6.
+    half-height ``hh``), the ``closest_point`` mode of docs/model.md §6.
 
     The contact point is the point of the solid nearest the node centre, ``u_n`` points from
     it to the centre and ``delta = R_i - distance``. On a face this is Table 2; at the rim it is
@@ -92,7 +92,7 @@ def cylinder_closest_point(px, py, pz, radius_node, cx, cy, cz, ax, ay, az, rc, 
 
 @kernel
 def cylinder_face(face_slot, px, py, pz, radius_node, cx, cy, cz, ax, ay, az, rc, hh):
-    """One face of the cylinder as in the paper's Table 2 (the ``faces`` mode of SPEC 6).
+    """One face of the cylinder as in the paper's Table 2 (the ``faces`` mode of docs/model.md §6).
 
     ``face_slot`` 0, 1, 2 is the top, lateral and bottom face. A face applies when the node
     centre is within its footprint (``d < Rcyl`` for a cap, ``|z| < h/2`` for the lateral
@@ -153,9 +153,9 @@ def debris_gap_bound(debris_type, px, py, pz, cx, cy, cz, ax, ay, az, rc, hh):
 
 
 @kernel
-def displacement_limit(y, sys, fraction):
+def displacement_limit(y, system, fraction):
     """Largest step for which no node moves more than ``fraction`` of its radius."""
-    n = sys.node_count
+    n = system.node_count
     h = math.inf
     for i in range(n):
         vx = y[3 * n + 3 * i]
@@ -163,5 +163,5 @@ def displacement_limit(y, sys, fraction):
         vz = y[3 * n + 3 * i + 2]
         v = math.sqrt(vx * vx + vy * vy + vz * vz)
         if v > 0.0:
-            h = min(h, fraction * sys.node_radius[i] / v)
+            h = min(h, fraction * system.node_radius[i] / v)
     return h

@@ -1,4 +1,4 @@
-"""Contact force laws (SPEC 7-8): normal-force models and friction models.
+"""Contact force laws (docs/model.md §7-8): normal-force models and friction models.
 
 Pure scalar functions, compiled with numba; model choices are integer codes.
 """
@@ -7,7 +7,7 @@ import math
 
 from . import kernel
 
-# normal-force models (SPEC 7, paper Table 3)
+# normal-force models (docs/model.md §7, paper Table 3)
 LINEAR = 0
 HUNT_CROSSLEY = 1
 HERBERT_MCWHANNEL = 2
@@ -18,7 +18,7 @@ NORMAL_MODELS = {"linear": LINEAR, "hunt_crossley": HUNT_CROSSLEY,
                  "herbert_mcwhannel": HERBERT_MCWHANNEL, "lee_wang": LEE_WANG,
                  "lankarani_nikravesh": LANKARANI_NIKRAVESH, "zhang_sharf": ZHANG_SHARF}
 
-# friction models (SPEC 8)
+# friction models (docs/model.md §8)
 FRICTION_NONE = 0
 BRISTLE = 1
 BRISTLE_UNDAMPED = 2
@@ -59,8 +59,8 @@ def zhang_sharf_root(e):
     """Non-zero root ``a`` of ``ln((1 + a)/(1 - e a)) = (1 + e) a`` on ``(0, 1/e)``.
 
     ``a = lambda v0 / kbar``: with this ``lambda`` a one-degree-of-freedom Hertz impact has
-    restitution exactly ``e`` (SPEC 7). For small ``1 - e`` the root is small and the closed
-    form cancels, so Newton's method runs on the power series of ``g(a) / a^2`` from its
+    restitution exactly ``e`` (docs/model.md §7). For small ``1 - e`` the root is small and the
+    closed form cancels, so Newton's method runs on the power series of ``g(a) / a^2`` from its
     leading-order root ``3 (1 - e^2) / (2 (1 + e^3))``; otherwise bisection on the closed form
     (negative just right of 0, +inf at ``1/e``).
     """
@@ -95,7 +95,7 @@ def zhang_sharf_root(e):
 
 @kernel
 def hysteresis_lambda(model, alpha, kbar, v0):
-    """Hysteresis damping factor ``lambda`` of the Hertz-type model ``model`` (SPEC 7).
+    """Hysteresis damping factor ``lambda`` of the Hertz-type model ``model`` (docs/model.md §7).
 
     ``alpha`` is ``alpha_c`` (s/m), ``kbar`` the Hertz stiffness (N/m^n), ``v0`` the onset
     approach speed (m/s). Zhang-Sharf solves its ``lambda`` so that ``e = 1 - alpha v0``
@@ -155,7 +155,7 @@ def friction_mu(vt, mu_s, mu_k, v_d):
 def tangential_law(model, radius, delta, gstar, kb, cb):
     """``(k_t, c_t)`` of the friction model ``model`` for a node of ``radius`` at penetration
     ``delta``: Johnson's ``k_t = 8 sqrt(R delta) G*`` undamped, the undamped bristle's
-    ``k_b``, or the damped bristle's ``k_b, c_b`` (SPEC 8)."""
+    ``k_b``, or the damped bristle's ``k_b, c_b`` (docs/model.md §8)."""
     if model == JOHNSON:
         return 8.0 * math.sqrt(radius * delta) * gstar, 0.0
     if model == BRISTLE_UNDAMPED:

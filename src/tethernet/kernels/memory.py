@@ -1,4 +1,4 @@
-"""Per-contact memory, updated only between accepted steps (SPEC 10).
+"""Per-contact memory, updated only between accepted steps (docs/model.md §10).
 
 After an accepted step to time ``t`` (``work`` holding the right-hand side's outputs at the new
 state), :func:`update_memory` registers the contacts that began (onset speed ``v0`` and the
@@ -18,13 +18,12 @@ from . import kernel
 
 from .laws import BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, hysteresis_lambda, tangential_law
 from .broadphase import find_contacts
-from .rhs import find_pair, pair_hertz_stiffness
-from .state import (INT_PAIR_COUNT, INT_TUNNEL_NODE, INT_TUNNEL_OTHER, SCALAR_TUNNEL_DEPTH,
-                    SCALAR_TUNNEL_RATIO)
-
-OK = 0
-TUNNELLING = -3
-PAIR_OVERFLOW = -4
+from .contact import debris_pose, find_pair, pair_hertz_stiffness
+from .layout import (ENERGY_BRISTLE_RESET, EVENT_CLOSURE, EVENT_FIRST_CONTACT, EVENT_REOPEN,
+                     FAIL_OTHER, FAIL_TIME, FAIL_VALUE, FAIL_WHERE, INT_PAIR_COUNT,
+                     INT_TUNNEL_NODE, INT_TUNNEL_OTHER, OK, PAIR_OVERFLOW, SCALAR_TUNNEL_DEPTH,
+                     SCALAR_TUNNEL_RATIO, STAT_BEGUN, STAT_CURRENT, STAT_MOST, TUNNELLING,
+                     bristle_offset, energy_offset, slot_index, velocity_offset)
 
 
 @kernel
@@ -53,7 +52,7 @@ def _crossing(t, t_prev, delta, ddot):
 
 
 @kernel
-def active_contact_count(sys, mem):
+def active_contact_count(system, mem):
     count = mem.pair_count[0]
     for k in range(mem.slot_active.shape[0]):
         count += mem.slot_active[k]
@@ -61,7 +60,7 @@ def active_contact_count(sys, mem):
 
 
 @kernel
-def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
+def update_memory(t, t_prev, y, system, mem, work, fail, atol):
     """Update the contact memory after the accepted step ``t_prev -> t``, and the absolute
     tolerance ``atol`` of each contact's bristle deflection: ``bristle_rtol`` of its own scale
     ``mu_s F_n / k_t`` (the deflection at which it slips), at least ``bristle_atol``, so that
@@ -71,16 +70,16 @@ def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
     ``fail`` then holds time, node, other node and depth) and whether ``y`` changed in a way
     that changes ``f(t, y)`` (so the stepper must re-evaluate its first stage).
     """
-    n = sys.node_count
-    s_count = sys.slots_per_node
-    bristle_at = 6 * n
-    reset_at = bristle_at + 3 * n * s_count + 3  # the bristle reset work, J
+    n = system.node_count
+    s_count = system.slots_per_node
+    bristle_at = bristle_offset(n)
+    reset_at = energy_offset(n, s_count) + ENERGY_BRISTLE_RESET
     refresh = False
     current = 0
-    for d in range(sys.debris_type.shape[0]):
+    for d in range(system.debris_type.shape[0]):
         for i in range(n):
-            for f in range(sys.debris_slot_count[d]):
-                k = i * s_count + sys.debris_slot_offset[d] + f
+            for f in range(system.debris_slot_count[d]):
+                k = slot_index(i, s_count, system.debris_slot_offset[d], f)
                 delta = work.slot_delta[k]
                 b = bristle_at + 3 * k
                 if delta > 0.0:
@@ -91,27 +90,28 @@ def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
                         v0 = ddot if ddot > 0.0 else 0.0
                         mem.slot_active[k] = 1
                         mem.slot_v0[k] = v0
-                        mem.slot_lambda[k] = hysteresis_lambda(sys.normal_model,
-                                                               sys.slot_alpha[i, d],
-                                                               sys.slot_kbar[i, d], v0)
+                        mem.slot_lambda[k] = hysteresis_lambda(system.normal_model,
+                                                               system.slot_alpha[i, d],
+                                                               system.slot_kbar[i, d], v0)
                         onset = _crossing(t, t_prev, delta, ddot)
                         mem.slot_onset[k] = onset
                         mem.slot_face[k] = work.slot_face[k]
                         mem.slot_peak_force[k] = fn
                         mem.slot_peak_time[k] = t
-                        mem.stats[0] += 1
-                        if math.isnan(mem.events[0]) or onset < mem.events[0]:
-                            mem.events[0] = onset
+                        mem.stats[STAT_BEGUN] += 1
+                        first = mem.events[EVENT_FIRST_CONTACT]
+                        if math.isnan(first) or onset < first:
+                            mem.events[EVENT_FIRST_CONTACT] = onset
                     elif fn > mem.slot_peak_force[k]:
                         mem.slot_peak_force[k] = fn
                         mem.slot_peak_time[k] = t
-                    if sys.friction_model == FRICTION_NONE:
+                    if system.friction_model == FRICTION_NONE:
                         continue
                     nx, ny, nz = (work.slot_normal[k, 0], work.slot_normal[k, 1],
                                   work.slot_normal[k, 2])
-                    kt = tangential_law(sys.friction_model, sys.node_radius[i], delta,
-                                        sys.slot_gstar[i, d], sys.slot_kb[i, d],
-                                        sys.slot_cb[i, d])[0]
+                    kt = tangential_law(system.friction_model, system.node_radius[i], delta,
+                                        system.slot_gstar[i, d], system.slot_kb[i, d],
+                                        system.slot_cb[i, d])[0]
                     before = y[b] * y[b] + y[b + 1] * y[b + 1] + y[b + 2] * y[b + 2]
                     vtx, vty, vtz = work.slot_vt[k, 0], work.slot_vt[k, 1], work.slot_vt[k, 2]
                     vt = math.sqrt(vtx * vtx + vty * vty + vtz * vtz)
@@ -121,8 +121,8 @@ def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
                         y[b] = g * vtx
                         y[b + 1] = g * vty
                         y[b + 2] = g * vtz
-                        if sys.friction_model == JOHNSON or \
-                                sys.friction_model == BRISTLE_UNDAMPED:
+                        if system.friction_model == JOHNSON or \
+                                system.friction_model == BRISTLE_UNDAMPED:
                             refresh = True
                     else:
                         sn = y[b] * nx + y[b + 1] * ny + y[b + 2] * nz
@@ -131,52 +131,52 @@ def update_memory(t, t_prev, y, sys, mem, work, fail, atol):
                         y[b + 2] -= sn * nz
                     after = y[b] * y[b] + y[b + 1] * y[b + 1] + y[b + 2] * y[b + 2]
                     y[reset_at] += 0.5 * kt * (after - before)
-                    atol[b: b + 3] = max(sys.bristle_atol,
-                                         sys.bristle_rtol * sys.slot_mu_s[i, d] * fn / kt)
+                    atol[b: b + 3] = max(system.bristle_atol,
+                                         system.bristle_rtol * system.slot_mu_s[i, d] * fn / kt)
                 elif mem.slot_active[k]:
                     ddot = work.slot_ddot[k]
                     v0 = mem.slot_v0[k]
                     exit_ratio = -ddot / v0 if (v0 > 0.0 and math.isfinite(delta)) else math.nan
                     _log(mem, i + 1, -mem.slot_face[k], d, mem.slot_onset[k],
                          _crossing(t, t_prev, delta, ddot), v0,
-                         1.0 - sys.slot_alpha[i, d] * v0, exit_ratio,
+                         1.0 - system.slot_alpha[i, d] * v0, exit_ratio,
                          mem.slot_peak_force[k], mem.slot_peak_time[k])
                     mem.slot_active[k] = 0
-                    if sys.friction_model != FRICTION_NONE:
+                    if system.friction_model != FRICTION_NONE:
                         # the bristle and its stored energy go with the contact
-                        kt = sys.slot_kb[i, d] if sys.friction_model != JOHNSON else 0.0
+                        kt = system.slot_kb[i, d] if system.friction_model != JOHNSON else 0.0
                         y[reset_at] -= 0.5 * kt * (y[b] * y[b] + y[b + 1] * y[b + 1]
                                                    + y[b + 2] * y[b + 2])
                     y[b] = 0.0
                     y[b + 1] = 0.0
                     y[b + 2] = 0.0
-                    atol[b: b + 3] = sys.bristle_atol
+                    atol[b: b + 3] = system.bristle_atol
     status = OK
-    if sys.self_contact:
+    if system.self_contact:
         found = work.ints[INT_PAIR_COUNT]
         capacity = work.pair_i.shape[0]
         if found > capacity:
-            fail[0] = t
-            fail[1] = found
-            fail[2] = capacity
+            fail[FAIL_TIME] = t
+            fail[FAIL_WHERE] = found
+            fail[FAIL_OTHER] = capacity
             return PAIR_OVERFLOW, refresh
         current += found
-        _merge_pairs(t, t_prev, y, found, sys, mem, work)
-        if not refresh_candidates(y, sys, mem, work):
-            fail[0] = t
-            fail[1] = mem.candidate_i.shape[0]
-            fail[2] = mem.candidate_i.shape[0]
+        _merge_pairs(t, t_prev, y, found, system, mem, work)
+        if not refresh_candidates(y, system, mem, work):
+            fail[FAIL_TIME] = t
+            fail[FAIL_WHERE] = mem.candidate_i.shape[0]
+            fail[FAIL_OTHER] = mem.candidate_i.shape[0]
             return PAIR_OVERFLOW, refresh
-    mem.stats[2] = current
-    if current > mem.stats[1]:
-        mem.stats[1] = current
-    _closure_events(t, y, sys, mem)
+    mem.stats[STAT_CURRENT] = current
+    if current > mem.stats[STAT_MOST]:
+        mem.stats[STAT_MOST] = current
+    _closure_events(t, y, system, mem)
     if work.scalars[SCALAR_TUNNEL_RATIO] > 1.0:
-        fail[0] = t
-        fail[1] = work.ints[INT_TUNNEL_NODE]
-        fail[2] = work.ints[INT_TUNNEL_OTHER]
-        fail[3] = work.scalars[SCALAR_TUNNEL_DEPTH]
-        if sys.tunnelling_is_error:
+        fail[FAIL_TIME] = t
+        fail[FAIL_WHERE] = work.ints[INT_TUNNEL_NODE]
+        fail[FAIL_OTHER] = work.ints[INT_TUNNEL_OTHER]
+        fail[FAIL_VALUE] = work.scalars[SCALAR_TUNNEL_DEPTH]
+        if system.tunnelling_is_error:
             status = TUNNELLING
     return status, refresh
 
@@ -198,12 +198,12 @@ def _sort_order(keys, order, count):
 
 
 @kernel
-def _merge_pairs(t, t_prev, y, found, sys, mem, work):
+def _merge_pairs(t, t_prev, y, found, system, mem, work):
     """Replace the memory's sorted pair list by the pairs in contact now, carrying over the
     memory of continuing contacts, registering new ones and logging the ended ones."""
-    n = sys.node_count
-    pos = y[: 3 * n].reshape((n, 3))
-    vel = y[3 * n: 6 * n].reshape((n, 3))
+    n = system.node_count
+    pos = y[: velocity_offset(n)].reshape((n, 3))
+    vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
     keys = work.merge_key
     order = work.merge_order
     for p in range(found):
@@ -237,15 +237,16 @@ def _merge_pairs(t, t_prev, y, found, sys, mem, work):
         else:
             ddot = work.pair_ddot[p]
             v0 = ddot if ddot > 0.0 else 0.0
-            mi = sys.node_material[i]
-            mj = sys.node_material[j]
-            kbar = pair_hertz_stiffness(sys, i, j)
+            mi = system.node_material[i]
+            mj = system.node_material[j]
+            kbar = pair_hertz_stiffness(system, i, j)
             new[q, 0] = v0
-            new[q, 1] = hysteresis_lambda(sys.normal_model, sys.pair_alpha[mi, mj], kbar, v0)
+            new[q, 1] = hysteresis_lambda(system.normal_model, system.pair_alpha[mi, mj], kbar,
+                                          v0)
             new[q, 2] = _crossing(t, t_prev, work.pair_delta[p], ddot)
             new[q, 3] = fn
             new[q, 4] = t
-            mem.stats[0] += 1
+            mem.stats[STAT_BEGUN] += 1
     for o in range(old_count):
         if seen[o]:
             continue
@@ -256,11 +257,11 @@ def _merge_pairs(t, t_prev, y, found, sys, mem, work):
         dy = pos[j, 1] - pos[i, 1]
         dz = pos[j, 2] - pos[i, 2]
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        delta = sys.node_radius[i] + sys.node_radius[j] - dist
+        delta = system.node_radius[i] + system.node_radius[j] - dist
         ddot = -((vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy
                  + (vel[j, 2] - vel[i, 2]) * dz) / dist
         v0 = mem.pair_v0[o]
-        alpha = sys.pair_alpha[sys.node_material[i], sys.node_material[j]]
+        alpha = system.pair_alpha[system.node_material[i], system.node_material[j]]
         _log(mem, i + 1, j + 1, -1, mem.pair_onset[o], _crossing(t, t_prev, delta, ddot), v0,
              1.0 - alpha * v0, -ddot / v0 if v0 > 0.0 else math.nan, mem.pair_peak_force[o],
              mem.pair_peak_time[o])
@@ -275,7 +276,7 @@ def _merge_pairs(t, t_prev, y, found, sys, mem, work):
 
 
 @kernel
-def refresh_candidates(y, sys, mem, work):
+def refresh_candidates(y, system, mem, work):
     """Find the candidate pairs for self-contact again (:func:`find_candidates`) when a node
     has moved so far since the last search that, within one more step, a pair outside the
     candidates could touch.
@@ -285,25 +286,25 @@ def refresh_candidates(y, sys, mem, work):
     candidates cannot touch while every node has moved less than ``(skin - 2 f) R_i`` since the
     search. Returns False on overflow.
     """
-    limit = sys.skin - 2.0 * sys.step_displacement
-    for i in range(sys.node_count):
+    limit = system.skin - 2.0 * system.step_displacement
+    for i in range(system.node_count):
         dx = y[3 * i] - mem.candidate_origin[i, 0]
         dy = y[3 * i + 1] - mem.candidate_origin[i, 1]
         dz = y[3 * i + 2] - mem.candidate_origin[i, 2]
-        reach = limit * sys.node_radius[i]
+        reach = limit * system.node_radius[i]
         if dx * dx + dy * dy + dz * dz >= reach * reach:
-            return find_candidates(y, sys, mem, work)
+            return find_candidates(y, system, mem, work)
     return True
 
 
 @kernel
-def find_candidates(y, sys, mem, work):
+def find_candidates(y, system, mem, work):
     """The candidate pairs for self-contact at ``y`` (:func:`refresh_candidates`), by the
     broad phase; returns False on overflow."""
-    n = sys.node_count
-    pos = y[: 3 * n].reshape((n, 3))
-    count = find_contacts(pos, sys.node_radius, 1.0 + sys.skin, sys.cell_size, work.node_cell,
-                          work.node_hash, work.bucket_start, work.bucket_nodes,
+    n = system.node_count
+    pos = y[: velocity_offset(n)].reshape((n, 3))
+    count = find_contacts(pos, system.node_radius, 1.0 + system.skin, system.cell_size,
+                          work.node_cell, work.node_hash, work.bucket_start, work.bucket_nodes,
                           mem.candidate_i, mem.candidate_j)
     for i in range(n):
         for c in range(3):
@@ -316,31 +317,32 @@ def find_candidates(y, sys, mem, work):
 
 
 @kernel
-def _closure_events(t, y, sys, mem):
+def _closure_events(t, y, system, mem):
     """Closure: first instant all four corner masses are within ``closure_radius`` of the
     debris axis; re-opening: first instant after closure all are beyond ``reopen_radius``
-    (SPEC 12)."""
-    d = sys.closure_debris
+    (docs/model.md §12)."""
+    d = system.closure_debris
     if d < 0:
         return
+    cx, cy, cz, ax, ay, az = debris_pose(system, d)
     inside = 0
     outside = 0
     for c in range(4):
-        i = sys.corner_mass[c]
-        wx = y[3 * i] - sys.debris_center[d, 0]
-        wy = y[3 * i + 1] - sys.debris_center[d, 1]
-        wz = y[3 * i + 2] - sys.debris_center[d, 2]
-        z = wx * sys.debris_axis[d, 0] + wy * sys.debris_axis[d, 1] + wz * sys.debris_axis[d, 2]
-        rx = wx - z * sys.debris_axis[d, 0]
-        ry = wy - z * sys.debris_axis[d, 1]
-        rz = wz - z * sys.debris_axis[d, 2]
+        i = system.corner_mass[c]
+        wx = y[3 * i] - cx
+        wy = y[3 * i + 1] - cy
+        wz = y[3 * i + 2] - cz
+        z = wx * ax + wy * ay + wz * az
+        rx = wx - z * ax
+        ry = wy - z * ay
+        rz = wz - z * az
         r = math.sqrt(rx * rx + ry * ry + rz * rz)
-        if r < sys.closure_radius:
+        if r < system.closure_radius:
             inside += 1
-        if r > sys.reopen_radius:
+        if r > system.reopen_radius:
             outside += 1
-    if math.isnan(mem.events[1]):
+    if math.isnan(mem.events[EVENT_CLOSURE]):
         if inside == 4:
-            mem.events[1] = t
-    elif math.isnan(mem.events[2]) and outside == 4:
-        mem.events[2] = t
+            mem.events[EVENT_CLOSURE] = t
+    elif math.isnan(mem.events[EVENT_REOPEN]) and outside == 4:
+        mem.events[EVENT_REOPEN] = t

@@ -3,20 +3,16 @@
 * :class:`System` -- constants of a run (net, debris, contact tables, model codes).
 * :class:`Memory` -- discrete per-contact memory, changed only between accepted steps.
 * :class:`Work` -- scratch and per-evaluation outputs of the right-hand side.
+* :class:`Damping` -- scratch of the threads' damping sub-flow (steppers/rkc.py).
 
-State vector ``y`` (length ``6 N + 3 N S + 3``): positions (N, 3), velocities (N, 3), bristle
-deflections (N S, 3) for the S contact slots of each node, then the dissipated energy of the
-threads, the dissipated energy of the contacts, the work of external forces and the bristle
-reset work (J).
+The state vector ``y`` and the named indices of the small arrays: layout.py.
 """
 
 from typing import NamedTuple
 
 import numpy as np
 
-# thread dissipation, contact dissipation, external work, and the bristle reset work: the
-# energy the friction model's discrete resets of the bristle put in (or take out)
-ENERGY_COUNT = 4
+from .layout import EVENT_COUNT, STAT_COUNT
 
 
 class System(NamedTuple):
@@ -31,9 +27,8 @@ class System(NamedTuple):
     thread_rest_length: np.ndarray   # (P,) m
     thread_stiffness: np.ndarray     # (P,) N/m
     beta: float                      # s
-    damping_split: int               # 1: the damping is a sub-flow of the stepper (dopri5-rkc)
     parallel_threads: int            # 1: thread forces, damping and velocity Verlet's passes
-    #                                  on all cores (threads.py, damping.py, semi_implicit.py)
+    #                                  on all cores (threads.py, steppers/rkc.py, verlet.py)
     node_part: np.ndarray            # (N,) int: i PARTS // N, the part of node i (net_parts)
     thread_class: np.ndarray         # (P + B,) uint32: the threads by class, part k's own
     #                                  threads (class 2 k), then those it shares (2 k + 1; the
@@ -99,8 +94,8 @@ class Memory(NamedTuple):
     pair_onset: np.ndarray
     pair_peak_force: np.ndarray
     pair_peak_time: np.ndarray
-    events: np.ndarray               # (3,) first contact, closure, re-opening (s, nan if none)
-    stats: np.ndarray                # (3,) int: contacts begun, max simultaneous, current
+    events: np.ndarray               # (EVENT_COUNT,) s, nan until it happens (layout.EVENT_*)
+    stats: np.ndarray                # (STAT_COUNT,) int (layout.STAT_*)
     log_count: np.ndarray            # (1,) int
     log_a: np.ndarray                # (L,) int node number (1-based)
     log_b: np.ndarray                # (L,) int node number, or -face code
@@ -139,25 +134,27 @@ class Work(NamedTuple):
     pair_delta: np.ndarray
     pair_ddot: np.ndarray
     pair_fn: np.ndarray
-    scalars: np.ndarray              # (8,) see SCALAR_* below
-    ints: np.ndarray                 # (8,) see INT_* below
+    scalars: np.ndarray              # (8,) layout.SCALAR_*
+    ints: np.ndarray                 # (8,) layout.INT_*
     merge_key: np.ndarray            # (C,) scratch for the memory update
     merge_order: np.ndarray          # (C,) int
     merge_new_key: np.ndarray        # (C,) int
     merge_seen: np.ndarray           # (C,) bool
     merge_float: np.ndarray          # (C, 6) scratch
     part_power: np.ndarray           # (PARTS,) the threads' power, part by part (threads.py)
+    body_force: np.ndarray           # (D, 3) N: the contacts' force on each debris body
+    body_torque: np.ndarray          # (D, 3) N m: their torque about the body's centre
 
 
 
-# the thread forces (threads.py) and the damping sub-flow (damping.py) split the nodes, by
+# the thread forces (threads.py) and the damping sub-flow (steppers/rkc.py) split the nodes, by
 # index, into this many parts and sum part by part, on all cores with integrator.parallel; a
 # fixed number, so that the result does not depend on the machine
 NET_PARTS = 4
 
 
 class Damping(NamedTuple):
-    """Scratch of the threads' damping sub-flow (damping.py): the stretched threads and the
+    """Scratch of the threads' damping sub-flow (steppers/rkc.py): the stretched threads and the
     nodes they pull, part by part (``System.node_part``, ``thread_class``). Empty for the
     steppers without the sub-flow."""
     buf: np.ndarray             # (5, N, 3) the stages, by the sub-flow's node numbering
@@ -183,7 +180,7 @@ class Damping(NamedTuple):
 def net_parts(node_count: int, thread_i: np.ndarray, thread_j: np.ndarray) -> dict:
     """The net's nodes split by index into ``NET_PARTS`` parts (node ``i`` in part ``i
     PARTS // N``, so a net's neighbours mostly share one) and its threads by class, for the
-    race-free parallel loops over threads (threads.py, damping.py): ``node_part``,
+    race-free parallel loops over threads (threads.py, steppers/rkc.py): ``node_part``,
     ``thread_class`` and ``class_start`` (System)."""
     n, p = node_count, len(thread_i)
     node_part = np.arange(n, dtype=np.int64) * NET_PARTS // max(n, 1)
@@ -203,90 +200,49 @@ def new_damping(node_mass: np.ndarray, thread_count: int, row_count: int) -> Dam
     """The scratch for a net of nodes of these masses, ``thread_count`` threads and
     ``row_count`` threads by class (``len(System.thread_class)``)."""
     n, p, b = len(node_mass), thread_count, row_count
-    return Damping(np.zeros((5, n, 3)), 1.0 / np.asarray(node_mass, float),
-                   np.zeros((p, 5)), np.zeros(p, np.int8), np.zeros((b, 5)),
-                   np.zeros((b, 2), np.uint32), np.zeros(b, np.uint32),
-                   np.zeros(2 * NET_PARTS, np.int64),
-                   np.zeros(n, np.uint32), np.zeros(n, np.int64),
-                   np.zeros(NET_PARTS, np.int64), np.zeros((n, 3)), np.zeros(NET_PARTS),
-                   np.zeros(p))
-
-
-# Work.scalars
-SCALAR_NEW_RATIO = 0        # deepest not-yet-registered contact, delta / R
-SCALAR_TUNNEL_RATIO = 1     # deepest contact, delta / R
-SCALAR_TUNNEL_DEPTH = 2     # its depth, m
-SCALAR_CONTACT_ENERGY = 3   # elastic energy stored in contacts, J
-# Work.ints
-INT_PAIR_COUNT = 0          # self-contact pairs found (may exceed capacity)
-INT_NEW_KIND = 1            # 0: debris slot, 1: node pair
-INT_NEW_A = 2               # slot index, or node i
-INT_NEW_B = 3               # node j
-INT_TUNNEL_NODE = 4
-INT_TUNNEL_OTHER = 5        # other node of a tunnelling pair, or -1
-
-# the steppers' status codes (dopri.advance)
-DONE = 0
-BUFFER_FULL = 1
-LOG_FULL = 2
-PAUSED = 3        # the accepted steps reached Stepper.pause_at: back to Python, then on
-STEP_COLLAPSE = -1
-NOT_FINITE = -2
-# TUNNELLING = -3 and PAIR_OVERFLOW = -4 come from memory.update_memory
-
-# Stepper.counters
-ACCEPTED = 0
-REJECTED = 1
-RHS_EVALUATIONS = 2
-ONSET_RETRIES = 3
-SAMPLE_EVALUATIONS = 4
-DAMPING_EVALUATIONS = 5   # evaluations of the threads' damping alone (dopri5-rkc, semi-implicit)
-THREAD_SNAPS = 6          # threads found taut after a step and slack before it, or the reverse
-
-
-def state_size(node_count: int, slots_per_node: int) -> int:
-    return 6 * node_count + 3 * node_count * slots_per_node + ENERGY_COUNT
-
-
-def bristle_offset(node_count: int) -> int:
-    return 6 * node_count
-
-
-def energy_offset(node_count: int, slots_per_node: int) -> int:
-    return 6 * node_count + 3 * node_count * slots_per_node
+    z = np.zeros
+    return Damping(
+        buf=z((5, n, 3)), inv_node_mass=1.0 / np.asarray(node_mass, float), geometry=z((p, 5)),
+        taut=z(p, np.int8), rows=z((b, 5)), row_nodes=z((b, 2), np.uint32),
+        row_thread=z(b, np.uint32), class_end=z(2 * NET_PARTS, np.int64),
+        node=z(n, np.uint32), place=z(n, np.int64), node_count=z(NET_PARTS, np.int64),
+        inv_mass=z((n, 3)), part_rho=z(NET_PARTS), start_stretch=z(p))
 
 
 def new_memory(node_count: int, slots_per_node: int, pair_capacity: int,
                log_capacity: int, candidate_capacity: int) -> Memory:
     ns = node_count * slots_per_node
-    f = lambda n: np.zeros(n)  # noqa: E731
+    z = np.zeros
     return Memory(
-        np.zeros(ns, np.int8), f(ns), f(ns), f(ns), np.zeros(ns, np.int64), f(ns), f(ns),
-        np.zeros(1, np.int64), np.zeros(pair_capacity, np.int64), f(pair_capacity),
-        f(pair_capacity), f(pair_capacity), f(pair_capacity), f(pair_capacity),
-        np.full(3, np.nan), np.zeros(3, np.int64),
-        np.zeros(1, np.int64), np.zeros(log_capacity, np.int64),
-        np.zeros(log_capacity, np.int64), np.zeros(log_capacity, np.int64),
-        f(log_capacity), f(log_capacity), f(log_capacity), f(log_capacity), f(log_capacity),
-        f(log_capacity), f(log_capacity), np.zeros(1, np.int64),
-        np.zeros(candidate_capacity, np.int64), np.zeros(candidate_capacity, np.int64),
-        np.zeros((node_count, 3)))
+        slot_active=z(ns, np.int8), slot_v0=z(ns), slot_lambda=z(ns), slot_onset=z(ns),
+        slot_face=z(ns, np.int64), slot_peak_force=z(ns), slot_peak_time=z(ns),
+        pair_count=z(1, np.int64), pair_key=z(pair_capacity, np.int64),
+        pair_v0=z(pair_capacity), pair_lambda=z(pair_capacity), pair_onset=z(pair_capacity),
+        pair_peak_force=z(pair_capacity), pair_peak_time=z(pair_capacity),
+        events=np.full(EVENT_COUNT, np.nan), stats=z(STAT_COUNT, np.int64),
+        log_count=z(1, np.int64), log_a=z(log_capacity, np.int64),
+        log_b=z(log_capacity, np.int64), log_debris=z(log_capacity, np.int64),
+        log_onset=z(log_capacity), log_end=z(log_capacity), log_v0=z(log_capacity),
+        log_restitution=z(log_capacity), log_exit_ratio=z(log_capacity),
+        log_peak_force=z(log_capacity), log_peak_time=z(log_capacity),
+        candidate_count=z(1, np.int64), candidate_i=z(candidate_capacity, np.int64),
+        candidate_j=z(candidate_capacity, np.int64), candidate_origin=z((node_count, 3)))
 
 
-def new_work(node_count: int, thread_count: int, slots_per_node: int,
-             pair_capacity: int) -> Work:
+def new_work(node_count: int, thread_count: int, slots_per_node: int, pair_capacity: int,
+             debris_count: int) -> Work:
     from .broadphase import table_size
 
-    ns = node_count * slots_per_node
-    t = table_size(node_count)
+    n, ns, c = node_count, node_count * slots_per_node, pair_capacity
+    z = np.zeros
     return Work(
-        np.zeros((node_count, 3)), np.zeros(thread_count), np.zeros(ns), np.zeros(ns),
-        np.zeros(ns), np.zeros((ns, 3)), np.zeros((ns, 3)), np.zeros((ns, 3)), np.zeros(ns),
-        np.zeros(ns, np.int8), np.zeros(ns, np.int64), np.zeros((node_count, 3), np.int64),
-        np.zeros(node_count, np.int64), np.zeros(t + 1, np.int64),
-        np.zeros(node_count, np.int64), np.zeros(pair_capacity, np.int64),
-        np.zeros(pair_capacity, np.int64), np.zeros(pair_capacity), np.zeros(pair_capacity),
-        np.zeros(pair_capacity), np.zeros(8), np.zeros(8, np.int64),
-        np.zeros(pair_capacity, np.int64), np.zeros(pair_capacity, np.int64),
-        np.zeros(pair_capacity, np.int64), np.zeros(pair_capacity, np.bool_),
-        np.zeros((pair_capacity, 6)), np.zeros(NET_PARTS))
+        force=z((n, 3)), tension=z(thread_count), slot_delta=z(ns), slot_ddot=z(ns),
+        slot_fn=z(ns), slot_normal=z((ns, 3)), slot_vt=z((ns, 3)), slot_ft=z((ns, 3)),
+        slot_mufn=z(ns), slot_slip=z(ns, np.int8), slot_face=z(ns, np.int64),
+        node_cell=z((n, 3), np.int64), node_hash=z(n, np.int64),
+        bucket_start=z(table_size(n) + 1, np.int64), bucket_nodes=z(n, np.int64),
+        pair_i=z(c, np.int64), pair_j=z(c, np.int64), pair_delta=z(c), pair_ddot=z(c),
+        pair_fn=z(c), scalars=z(8), ints=z(8, np.int64), merge_key=z(c, np.int64),
+        merge_order=z(c, np.int64), merge_new_key=z(c, np.int64), merge_seen=z(c, np.bool_),
+        merge_float=z((c, 6)), part_power=z(NET_PARTS), body_force=z((debris_count, 3)),
+        body_torque=z((debris_count, 3)))

@@ -1,4 +1,4 @@
-"""Tension-only spring-damper threads (SPEC 4, paper Eq. 3)."""
+"""Tension-only spring-damper threads (docs/model.md §4, paper Eq. 3)."""
 
 import math
 
@@ -154,23 +154,23 @@ def count_snaps(tension, taut):
 
 
 @kernel
-def thread_force_on_nodes(y, sys, work):
+def thread_force_on_nodes(y, system, work):
     """Thread forces alone into ``work.force`` (and tensions into ``work.tension``)."""
-    n = sys.node_count
+    n = system.node_count
     work.force[:, :] = 0.0
-    thread_forces(y[: 3 * n].reshape((n, 3)), y[3 * n: 6 * n].reshape((n, 3)), sys.thread_i,
-                  sys.thread_j, sys.thread_rest_length, sys.thread_stiffness, sys.beta,
+    thread_forces(y[: 3 * n].reshape((n, 3)), y[3 * n: 6 * n].reshape((n, 3)), system.thread_i,
+                  system.thread_j, system.thread_rest_length, system.thread_stiffness, system.beta,
                   work.force, work.tension)
 
 
 @kernel
-def hold_thread_force_peak(y, sys, work, peak_row):
+def hold_thread_force_peak(y, system, work, peak_row):
     """Raise ``peak_row`` (N) to the resultant thread force on each node now; nothing where
     the peak is not recorded (an empty row)."""
     if peak_row.shape[0] == 0:
         return
-    thread_force_on_nodes(y, sys, work)
-    for i in range(sys.node_count):
+    thread_force_on_nodes(y, system, work)
+    for i in range(system.node_count):
         f = math.sqrt(work.force[i, 0] ** 2 + work.force[i, 1] ** 2 + work.force[i, 2] ** 2)
         if f > peak_row[i]:
             peak_row[i] = f

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels import geometry, laws
-from ..kernels.state import (ENERGY_COUNT, System, bristle_offset, energy_offset, net_parts,
-                             state_size)
+from ..kernels.layout import bristle_offset, energy_offset, state_size
+from ..kernels.state import System, net_parts
 from .materials import effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
 from .scenario import Scenario, ScenarioError
@@ -69,7 +69,7 @@ def output_times(s: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def assemble(s: Scenario, net: Net | None = None,
              state: tuple[np.ndarray, np.ndarray] | None = None,
              allow_initial_contact: bool = False) -> Model:
-    """Build the kernel arrays of a run from its scenario (SPEC 2-9).
+    """Build the kernel arrays of a run from its scenario (docs/model.md §2-9).
 
     ``net`` and ``state`` (positions, velocities (N, 3)) replace the scenario's square net and
     initial state, for bodies that are not a square net (the calibration benches).
@@ -146,7 +146,6 @@ def assemble(s: Scenario, net: Net | None = None,
         thread_i=net.thread_i.astype(np.uint32), thread_j=net.thread_j.astype(np.uint32),
         thread_rest_length=net.thread_rest_length.copy(),
         thread_stiffness=net.thread_stiffness.copy(), beta=float(beta),
-        damping_split=int(s.integrator.method in ("dopri5-rkc", "semi-implicit")),
         parallel_threads=int(s.integrator.parallel
                              and len(net.thread_i) >= PARALLEL_THREADS_MIN),
         **net_parts(n, net.thread_i, net.thread_j),
@@ -183,19 +182,21 @@ def assemble(s: Scenario, net: Net | None = None,
     if not allow_initial_contact:
         _check_initial_overlap(s, system, pos)
     size = state_size(n, slots_per_node)
+    bristle_at = bristle_offset.py_func(n)
+    energy_at = energy_offset.py_func(n, slots_per_node)
     y0 = np.zeros(size)
     y0[: 3 * n] = pos.ravel()
-    y0[3 * n: 6 * n] = vel.ravel()
+    y0[3 * n: bristle_at] = vel.ravel()
     atol = np.full(size, s.integrator.atol)
-    atol[bristle_offset(n): energy_offset(n, slots_per_node)] = s.integrator.bristle_atol
-    atol[energy_offset(n, slots_per_node):] = s.integrator.energy_atol
-    assert size - energy_offset(n, slots_per_node) == ENERGY_COUNT
+    atol[bristle_at: energy_at] = s.integrator.bristle_atol
+    atol[energy_at:] = s.integrator.energy_atol
     stops, is_sample, is_break = output_times(s)
     return Model(s, net, system, y0, atol, stops, is_sample, is_break)
 
 
 def _check_initial_overlap(s: Scenario, sys: System, pos: np.ndarray) -> None:
-    """Debris that overlaps the net at t = 0 is an input error (SPEC 6 contact needs an onset)."""
+    """Debris that overlaps the net at t = 0 is an input error: a contact needs an onset
+    (docs/model.md §6)."""
     for d in range(len(s.debris)):
         for i in range(sys.node_count):
             for f in range(int(sys.debris_slot_count[d])):

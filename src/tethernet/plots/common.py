@@ -266,7 +266,7 @@ def tangent_bases(results, positions: np.ndarray, k: int, debris_index: int):
     axis on the lateral face and rims, t2 = n x t1) for node ``k`` at each row of
     ``positions`` (rows, 3), against debris ``debris_index``; each result is (rows, 3)."""
     from ..kernels import geometry
-    from ..kernels.dopri import tangent_basis
+    from ..kernels.steppers.common import tangent_basis
 
     d = results.scenario.debris[debris_index]
     a = unit(d.axis)

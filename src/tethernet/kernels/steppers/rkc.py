@@ -1,4 +1,5 @@
-"""The threads' damping as a separate sub-flow, for ``integrator.method = "dopri5-rkc"``.
+"""The threads' damping as a separate sub-flow by Runge-Kutta-Chebyshev, for
+``integrator.method = "dopri5-rkc"`` and ``"semi-implicit"``.
 
 Stiffness-proportional damping ``beta k`` gives the net's highest mode the real eigenvalue
 ``-beta omega_max^2`` (about -6.4e6 1/s for the 81 x 81 net), which bounds an explicit step to
@@ -38,9 +39,11 @@ import math
 
 from numba import prange
 
-from . import kernel
-from .state import DAMPING_EVALUATIONS, NET_PARTS
-from .threads import add_part_force, thread_geometry
+from .. import kernel
+from ..layout import (DAMPING_EVALUATIONS, ENERGY_THREAD_DISSIPATED, bristle_offset,
+                      energy_offset, velocity_offset)
+from ..state import NET_PARTS
+from ..threads import add_part_force, thread_geometry
 
 # the damping parameter epsilon of the Chebyshev polynomial: w0 = 1 + epsilon / s^2.
 # 4 gives |R| <= 0.46 on the stiff part of the stability interval (s >= 5), 0.45-0.46 s^2 long
@@ -260,22 +263,23 @@ def prepare_parallel(pos, tail, head, ended, thread_i, thread_j, rest_length, st
 
 
 @kernel
-def run_prepare(parallel, tail, head, ended, pos, sys, d):
+def run_prepare(parallel, tail, head, ended, pos, system, damp):
     """:func:`prepare`, or :func:`prepare_parallel` unless ``parallel`` is None (a
-    compile-time switch), on the scratch ``d`` (numba's parallel loops are given arrays: a
+    compile-time switch), on the scratch ``damp`` (numba's parallel loops are given arrays: a
     named tuple's arrays written inside them are not written back)."""
     if parallel is not None:
-        return prepare_parallel(pos, tail, head, ended, sys.thread_i, sys.thread_j,
-                                sys.thread_rest_length, sys.thread_stiffness, sys.beta,
-                                d.geometry, d.taut, d.start_stretch, sys.thread_class,
-                                sys.class_start, d.place, d.node, d.node_count, sys.node_part,
-                                d.inv_node_mass, d.rows, d.row_nodes, d.row_thread,
-                                d.class_end, d.inv_mass, d.part_rho)
-    return prepare(pos, tail, head, ended, sys.thread_i, sys.thread_j, sys.thread_rest_length,
-                   sys.thread_stiffness, sys.beta, d.geometry, d.taut, d.start_stretch,
-                   sys.thread_class, sys.class_start, d.place, d.node, d.node_count,
-                   sys.node_part, d.inv_node_mass, d.rows, d.row_nodes, d.row_thread,
-                   d.class_end, d.inv_mass, d.part_rho)
+        return prepare_parallel(pos, tail, head, ended, system.thread_i, system.thread_j,
+                                system.thread_rest_length, system.thread_stiffness, system.beta,
+                                damp.geometry, damp.taut, damp.start_stretch, system.thread_class,
+                                system.class_start, damp.place, damp.node, damp.node_count,
+                                system.node_part, damp.inv_node_mass, damp.rows, damp.row_nodes,
+                                damp.row_thread, damp.class_end, damp.inv_mass, damp.part_rho)
+    return prepare(pos, tail, head, ended, system.thread_i, system.thread_j,
+                   system.thread_rest_length, system.thread_stiffness, system.beta, damp.geometry,
+                   damp.taut, damp.start_stretch, system.thread_class, system.class_start,
+                   damp.place, damp.node, damp.node_count, system.node_part, damp.inv_node_mass,
+                   damp.rows, damp.row_nodes, damp.row_thread, damp.class_end, damp.inv_mass,
+                   damp.part_rho)
 
 
 @kernel(inline="always")
@@ -366,25 +370,27 @@ def stage_parallel(first, buf, a, b, h, keep, mu, nu, mut, gam, rows, row_nodes,
 
 
 @kernel
-def run_stage(parallel, first, sys, d, a, b, h, keep, mu, nu, mut, gam):
+def run_stage(parallel, first, system, damp, a, b, h, keep, mu, nu, mut, gam):
     """:func:`stage`, or :func:`stage_parallel` unless ``parallel`` is None, on the scratch
-    ``d`` (the parts of ``sys``)."""
+    ``damp`` (the parts of ``system``)."""
     if parallel is not None:
-        stage_parallel(first, d.buf, a, b, h, keep, mu, nu, mut, gam, d.rows, d.row_nodes,
-                       sys.class_start, d.class_end, sys.node_part, d.node_count, d.inv_mass)
+        stage_parallel(first, damp.buf, a, b, h, keep, mu, nu, mut, gam, damp.rows,
+                       damp.row_nodes, system.class_start, damp.class_end, system.node_part,
+                       damp.node_count, damp.inv_mass)
     else:
-        stage(first, d.buf, a, b, h, keep, mu, nu, mut, gam, d.rows, d.row_nodes,
-              sys.class_start, d.class_end, sys.node_part, d.node_count, d.inv_mass)
+        stage(first, damp.buf, a, b, h, keep, mu, nu, mut, gam, damp.rows, damp.row_nodes,
+              system.class_start, damp.class_end, system.node_part, damp.node_count,
+              damp.inv_mass)
 
 
 @kernel
-def damping_substep(tail, head, ended, y, energy_at, sys, d, parallel):
+def damping_substep(tail, head, ended, y, energy_at, system, damp, parallel):
     """Advance the velocities in ``y`` by the damping sub-flow ``D(tau)``, ``tau = tail +
     head`` (module docstring), and add the kinetic energy it removes to the threads'
-    dissipated energy ``y[energy_at]``. ``tail``, ``head`` and ``ended``: see
-    :func:`_measure_thread`; ``d`` is the scratch (``state.Damping``). The stages hold only
-    the nodes that a stretched thread pulls, part by part (on all cores where
-    ``sys.parallel_threads``).
+    dissipated energy (``energy_at``: the energy block's offset). ``tail``, ``head`` and
+    ``ended``: see :func:`_measure_thread`; ``damp`` is the scratch (``state.Damping``). The
+    stages hold only the nodes that a stretched thread pulls, part by part (on all cores unless
+    ``parallel`` is None).
 
     Damped RKC2 (``s`` stages, ``b_0 = b_1 = b_2``, ``b_j = T_j''(w0) / T_j'(w0)^2``):
     ``Y_1 = Y_0 + mu~_1 tau F_0``,
@@ -396,11 +402,11 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d, parallel):
 
     Returns the number of damping evaluations (0 when no thread is stretched).
     """
-    n = sys.node_count
-    pos = y[: 3 * n].reshape((n, 3))
-    vel = y[3 * n: 6 * n].reshape((n, 3))
+    n = system.node_count
+    pos = y[: velocity_offset(n)].reshape((n, 3))
+    vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
     tau = tail + head
-    count, rho = run_prepare(parallel, tail, head, ended, pos, sys, d)
+    count, rho = run_prepare(parallel, tail, head, ended, pos, system, damp)
     if count == 0 or tau <= 0.0:
         return 0
     evaluations = 0
@@ -411,10 +417,10 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d, parallel):
     h = tau / pieces
     s = rkc_stages(h * rho)
     w0, w1, _ = rkc_parameters(s)
-    y0 = d.buf[0]
+    y0 = damp.buf[0]
     for part in range(NET_PARTS):
-        lo, hi = _numbers(part, d.node_count, n)
-        nodes = d.node[lo:hi]
+        lo, hi = _numbers(part, damp.node_count, n)
+        nodes = damp.node[lo:hi]
         part_y0 = y0[lo:hi]
         for q in range(hi - lo):
             for c in range(3):
@@ -445,23 +451,23 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d, parallel):
                 mut = 2.0 * b_j * w1 / b_jm1
                 gam = -(1.0 - b_jm1 * t_prev) * mut
                 keep = 1.0 - mu - nu
-            run_stage(parallel, j == 1, sys, d, a, b, h, keep, mu, nu, mut, gam)
+            run_stage(parallel, j == 1, system, damp, a, b, h, keep, mu, nu, mut, gam)
             evaluations += 1
             if j > 1:
                 a, b = b, a
                 b_jm2, b_jm1 = b_jm1, b_j
         for part in range(NET_PARTS):
-            lo, hi = _numbers(part, d.node_count, n)
+            lo, hi = _numbers(part, damp.node_count, n)
             part_y0 = y0[lo:hi]
-            part_end = d.buf[a, lo:hi]
+            part_end = damp.buf[a, lo:hi]
             for q in range(hi - lo):
                 for c in range(3):
                     part_y0[q, c] = part_end[q, c]
     # the kinetic energy removed, 1/2 m (v0 - v1).(v0 + v1) on the nodes that changed
     removed = 0.0
     for part in range(NET_PARTS):
-        lo, hi = _numbers(part, d.node_count, n)
-        nodes = d.node[lo:hi]
+        lo, hi = _numbers(part, damp.node_count, n)
+        nodes = damp.node[lo:hi]
         part_y0 = y0[lo:hi]
         for q in range(hi - lo):
             node = nodes[q]
@@ -469,15 +475,15 @@ def damping_substep(tail, head, ended, y, energy_at, sys, d, parallel):
             for c in range(3):
                 dot += (vel[node, c] - part_y0[q, c]) * (vel[node, c] + part_y0[q, c])
                 vel[node, c] = part_y0[q, c]
-            removed += 0.5 * sys.node_mass[node] * dot
-    y[energy_at] += removed
+            removed += 0.5 * system.node_mass[node] * dot
+    y[energy_at + ENERGY_THREAD_DISSIPATED] += removed
     return evaluations
 
 
 @kernel
-def damp_state(tail, head, ended, y, sys, st, parallel):
+def damp_state(tail, head, ended, y, system, st, parallel):
     """The damping sub-flow ``D(tail + head)`` on ``y`` (:func:`damping_substep`) with a
     stepper's scratch in ``st.damp``, counting its evaluations."""
-    n = sys.node_count
+    n = system.node_count
     st.counters[DAMPING_EVALUATIONS] += damping_substep(
-        tail, head, ended, y, 6 * n + 3 * n * sys.slots_per_node, sys, st.damp, parallel)
+        tail, head, ended, y, energy_offset(n, system.slots_per_node), system, st.damp, parallel)

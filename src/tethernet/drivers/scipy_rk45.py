@@ -1,6 +1,6 @@
 """``integrator.method = "scipy"``: the compiled right-hand side under scipy's RK45.
 
-A cross-check of the compiled Dormand-Prince stepper (:mod:`tethernet.kernels.dopri`) with an
+A cross-check of the compiled Dormand-Prince stepper (``kernels/steppers/dopri5.py``) with an
 independent integrator. It integrates the same ``f(t, y)`` (:func:`tethernet.kernels.rhs.rhs`)
 with :class:`scipy.integrate.RK45` (also Dormand-Prince 5(4)), the scenario's ``rtol`` and the
 per-component absolute tolerances ``model.atol``, and writes the same results file.
@@ -33,51 +33,50 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import RK45
 
-from . import runner
-from .kernels import dopri, threads
-from .kernels.rhs import rhs
-from .model.scenario import ScenarioError
-from .model.system import Model
-from .results import Results
+from ..kernels import layout, threads
+from ..kernels.rhs import rhs
+from ..kernels.steppers.common import record_sample
+from ..model.system import Model
+from ..results import Results
+from .buffers import (model_switches, new_memory_and_work, new_samples, new_stepper,
+                      new_writer, sample_rows)
+from .output import close_run, final_attrs, flush_samples, marked_failed_if_interrupted
 
 
-def run_scipy(model: Model, path: str | Path, progress=None,
-              raise_on_failure: bool = True) -> Results:
+def run_scipy(model: Model, path: str | Path, progress=None, raise_on_failure: bool = True,
+              compile_progress=None) -> Results:
     """Integrate ``model`` with scipy's RK45 into ``path`` (a ``results.h5``).
 
     ``progress`` is called with the time of each sample; with ``raise_on_failure`` a failed
-    integration raises :class:`tethernet.runner.IntegrationError` (the file is kept, marked
-    ``failed``). Raises :class:`ScenarioError` for runs with contact."""
-    sys = model.system
-    if sys.debris_type.shape[0] > 0 or sys.self_contact:
-        raise ScenarioError(
-            "integrator.method = 'scipy' is available only for runs without contact (no "
-            "debris, contact.self_contact = false): contact memory needs the compiled "
-            "stepper; use 'dopri5'")
+    integration raises :class:`tethernet.drivers.output.IntegrationError` (the file is kept,
+    marked ``failed``). ``compile_progress`` is not called: the right-hand side compiles on
+    first use. A run with contact is refused when the scenario is validated: the
+    contact memory needs the compiled stepper."""
+    system = model.system
     s = model.scenario
-    mem, work = runner.new_memory_and_work(model, 16)
-    st = runner.new_stepper(model)
-    rows = runner.sample_rows(model)
-    smp = runner.new_samples(model, rows)
+    mem, work = new_memory_and_work(model, 16)
+    st = new_stepper(model)
+    rows = sample_rows(model)
+    smp = new_samples(model, rows)
     path = Path(path)
-    writer = runner.new_writer(model, path)
+    writer = new_writer(model, path)
     writer.set_attrs(compile_time_s=0.0, integrator_note=(
         "scipy.integrate.RK45 with scipy's RMS error norm (integrator.norm ignored); samples "
         "from dense output"))
 
-    parallel = runner.model_switches(model)[2]
+    _, split, parallel = model_switches(model)
 
     def fun(t, y):
         dydt = np.empty_like(y)
-        rhs(t, y, dydt, sys, mem, work, parallel)
+        rhs(t, y, dydt, system, mem, work, split, parallel)
         return dydt
 
     def flush():
-        runner.flush_samples(model, writer, st, mem, smp, time.perf_counter() - t_wall)
+        flush_samples(model, writer, st, mem, smp, time.perf_counter() - t_wall)
 
     def sample(t, y):
-        dopri.record_sample(t, np.ascontiguousarray(y, dtype=np.float64), sys, mem, work, st,
-                            smp, parallel)
+        record_sample(t, np.ascontiguousarray(y, dtype=np.float64), system, mem, work, st, smp,
+                      split, parallel)
         if smp.count[0] >= rows:
             flush()
 
@@ -91,7 +90,7 @@ def run_scipy(model: Model, path: str | Path, progress=None,
     k = 0
     message = ""
     t_wall = time.perf_counter()
-    with runner.marked_failed_if_interrupted(writer):
+    with marked_failed_if_interrupted(writer):
         while k < len(stops) and not message:
             # a segment ends at the next force-law breakpoint (or the last stop)
             end = k
@@ -113,7 +112,7 @@ def run_scipy(model: Model, path: str | Path, progress=None,
                                f"{step_message or 'state became NaN/inf'}")
                     break
                 accepted += 1
-                threads.hold_thread_force_peak(solver.y, sys, work,
+                threads.hold_thread_force_peak(solver.y, system, work,
                                               smp.node_thread_force_peak[smp.count[0]])
                 dense = None
                 while k <= end and stops[k] <= solver.t:
@@ -131,10 +130,10 @@ def run_scipy(model: Model, path: str | Path, progress=None,
             t, y = float(solver.t), solver.y.copy()
         flush()
         wall = time.perf_counter() - t_wall
-        st.clock[0] = t
-        st.counters[dopri.ACCEPTED] = accepted
-        st.counters[dopri.REJECTED] = rejected
-        st.counters[dopri.RHS_EVALUATIONS] = nfev
-        writer.set_attrs(**runner.final_attrs(model, writer, st, mem, wall, bool(message),
+        st.clock[layout.CLOCK_TIME] = t
+        st.counters[layout.ACCEPTED] = accepted
+        st.counters[layout.REJECTED] = rejected
+        st.counters[layout.RHS_EVALUATIONS] = nfev
+        writer.set_attrs(**final_attrs(model, writer, st, mem, wall, bool(message),
                                               message))
-    return runner.close_run(writer, bool(message), message, raise_on_failure)
+    return close_run(writer, bool(message), message, raise_on_failure)

@@ -1,4 +1,5 @@
-"""Fixed-step semi-implicit time-stepping, for ``integrator.method = "semi-implicit"``.
+"""Fixed-step semi-implicit time-stepping (velocity Verlet), for ``integrator.method =
+"semi-implicit"``.
 
 With one adaptive step for the whole net, every thread that snaps taut or slack and every
 contact that switches between stick and slip, anywhere in the net, shortens the step
@@ -28,7 +29,7 @@ is the splitting
   integrated by the trapezoidal rule.
 * ``F`` each node-debris contact's friction as an impulse, implicit (below).
 * ``D`` the threads' damping ``beta k`` alone, at fixed positions, by Runge-Kutta-Chebyshev
-  (damping.py, as for ``dopri5-rkc``), one sub-flow over the whole step after it; a thread
+  (rkc.py, as for ``dopri5-rkc``), one sub-flow over the whole step after it; a thread
   that snapped taut in the step is damped for the part of it after the snap. The splitting
   of ``F`` and ``D`` from ``V`` is first order.
 
@@ -59,16 +60,19 @@ import math
 
 from numba import prange
 
-from . import kernel
-from .damping import damp_state
-from .geometry import displacement_limit
-from .laws import (FRICTION_NONE, LINEAR, STICK_MARGIN, friction_mu, hysteresis_lambda,
-                   tangential_law)
-from .memory import OK, active_contact_count, update_memory
-from .rhs import pair_hertz_stiffness, pair_linear_law, rhs_without_friction
-from .state import (ACCEPTED, DONE, INT_PAIR_COUNT, LOG_FULL, NET_PARTS, NOT_FINITE, PAUSED,
-                    RHS_EVALUATIONS, THREAD_SNAPS)
-from .threads import count_snaps, hold_thread_force_peak
+from .. import kernel
+from ..contact import pair_hertz_stiffness, pair_linear_law
+from ..laws import (FRICTION_NONE, LINEAR, STICK_MARGIN, friction_mu, hysteresis_lambda,
+                    tangential_law)
+from ..layout import (ACCEPTED, CLOCK_PREVIOUS, CLOCK_TIME, DONE, ENERGY_CONTACT_DISSIPATED,
+                      ENERGY_COUNT, FAIL_OTHER, FAIL_TIME, FAIL_VALUE, FAIL_WHERE,
+                      INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, OK, PAUSED, RHS_EVALUATIONS,
+                      bristle_offset, energy_offset, slot_index, velocity_offset)
+from ..rhs import rhs_without_friction
+from ..state import NET_PARTS
+from .common import (bounded_step, contacts_possible, land, log_full, settle_contacts,
+                     step_done)
+from .rkc import damp_state
 
 
 @kernel(inline="always")
@@ -104,40 +108,40 @@ def contact_friction(h, m, kt, ct, sx, sy, sz, vx, vy, vz, fn, mu_s, mu_k, v_d):
 
 
 @kernel
-def friction_impulses(h, y_new, sys, work):
+def friction_impulses(h, y_new, system, work):
     """Apply :func:`contact_friction` to every node-debris contact of ``work``'s evaluation
     (at the step's end) to the node's velocity and bristle deflection in ``y_new``; book the
     dissipated energy. Several contacts of one node are taken one after the other."""
-    n = sys.node_count
-    s_count = sys.slots_per_node
-    bristle_at = 6 * n
-    energy_at = bristle_at + 3 * n * s_count
+    n = system.node_count
+    s_count = system.slots_per_node
+    bristle_at = bristle_offset(n)
+    energy_at = energy_offset(n, s_count)
     dissipated = 0.0
-    for d in range(sys.debris_type.shape[0]):
+    for d in range(system.debris_type.shape[0]):
         for i in range(n):
-            for f in range(sys.debris_slot_count[d]):
-                k = i * s_count + sys.debris_slot_offset[d] + f
+            for f in range(system.debris_slot_count[d]):
+                k = slot_index(i, s_count, system.debris_slot_offset[d], f)
                 delta = work.slot_delta[k]
                 if not delta > 0.0:
                     continue
                 b = bristle_at + 3 * k
                 nx, ny, nz = work.slot_normal[k, 0], work.slot_normal[k, 1], work.slot_normal[k, 2]
-                kt, ct = tangential_law(sys.friction_model, sys.node_radius[i], delta,
-                                        sys.slot_gstar[i, d], sys.slot_kb[i, d],
-                                        sys.slot_cb[i, d])
+                kt, ct = tangential_law(system.friction_model, system.node_radius[i], delta,
+                                        system.slot_gstar[i, d], system.slot_kb[i, d],
+                                        system.slot_cb[i, d])
                 sx, sy, sz = y_new[b], y_new[b + 1], y_new[b + 2]
                 sn = sx * nx + sy * ny + sz * nz
                 sx -= sn * nx
                 sy -= sn * ny
                 sz -= sn * nz
-                v = 3 * n + 3 * i
+                v = velocity_offset(n) + 3 * i
                 vx, vy, vz = y_new[v], y_new[v + 1], y_new[v + 2]
                 vn = vx * nx + vy * ny + vz * nz
                 vtx, vty, vtz = vx - vn * nx, vy - vn * ny, vz - vn * nz
-                m = sys.node_mass[i]
+                m = system.node_mass[i]
                 wx, wy, wz, qx, qy, qz = contact_friction(
                     h, m, kt, ct, sx, sy, sz, vtx, vty, vtz, work.slot_fn[k],
-                    sys.slot_mu_s[i, d], sys.slot_mu_k[i, d], sys.velocity_threshold)
+                    system.slot_mu_s[i, d], system.slot_mu_k[i, d], system.velocity_threshold)
                 y_new[v] = vx + wx - vtx
                 y_new[v + 1] = vy + wy - vty
                 y_new[v + 2] = vz + wz - vtz
@@ -148,7 +152,7 @@ def friction_impulses(h, y_new, sys, work):
                                          - vtx * vtx - vty * vty - vtz * vtz)
                 dissipated -= 0.5 * kt * (qx * qx + qy * qy + qz * qz
                                           - sx * sx - sy * sy - sz * sz)
-    y_new[energy_at + 1] += dissipated
+    y_new[energy_at + ENERGY_CONTACT_DISSIPATED] += dissipated
 
 
 @kernel(inline="always")
@@ -181,37 +185,37 @@ def contact_step(h_max, resolution, model, delta, delta_dot, kbar, lam, n_exp, k
 
 
 @kernel
-def contact_step_limit(h, resolution, y, sys, mem, work):
+def contact_step_limit(h, resolution, y, system, mem, work):
     """The longest step up to ``h`` that the contacts of the evaluation in ``work`` allow:
     :func:`contact_step` at ``resolution`` (``integrator.contact_resolution``) for each
     (node-debris slots and node pairs), and, for a node approaching the debris or another
     node (a self-contact candidate, state ``y``), the time to close the gap and penetrate
     ``onset_tolerance`` of the radius, so that a contact begins gently whatever the step (as
     Dormand-Prince's located onsets do)."""
-    n = sys.node_count
-    s_count = sys.slots_per_node
-    for d in range(sys.debris_type.shape[0]):
+    n = system.node_count
+    s_count = system.slots_per_node
+    for d in range(system.debris_type.shape[0]):
         for i in range(n):
-            for f in range(sys.debris_slot_count[d]):
-                k = i * s_count + sys.debris_slot_offset[d] + f
+            for f in range(system.debris_slot_count[d]):
+                k = slot_index(i, s_count, system.debris_slot_offset[d], f)
                 delta = work.slot_delta[k]
                 if not delta > 0.0:
                     if delta > -math.inf and work.slot_ddot[k] > 0.0:
-                        h = min(h, (sys.onset_tolerance * sys.node_radius[i] - delta)
+                        h = min(h, (system.onset_tolerance * system.node_radius[i] - delta)
                                 / work.slot_ddot[k])
                     continue
-                kbar = sys.slot_kbar[i, d]
+                kbar = system.slot_kbar[i, d]
                 if mem.slot_active[k]:
                     lam = mem.slot_lambda[k]
                 else:
-                    lam = hysteresis_lambda(sys.normal_model, sys.slot_alpha[i, d], kbar,
+                    lam = hysteresis_lambda(system.normal_model, system.slot_alpha[i, d], kbar,
                                             max(work.slot_ddot[k], 0.0))
-                h = contact_step(h, resolution, sys.normal_model, delta, work.slot_ddot[k],
-                                 kbar, lam, sys.hertz_exponent, sys.slot_k_lin[i, d],
-                                 sys.slot_c_lin[i, d], sys.node_mass[i])
-    if sys.self_contact:
-        pos = y[: 3 * n].reshape((n, 3))
-        vel = y[3 * n: 6 * n].reshape((n, 3))
+                h = contact_step(h, resolution, system.normal_model, delta, work.slot_ddot[k],
+                                 kbar, lam, system.hertz_exponent, system.slot_k_lin[i, d],
+                                 system.slot_c_lin[i, d], system.node_mass[i])
+    if system.self_contact:
+        pos = y[: velocity_offset(n)].reshape((n, 3))
+        vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
         for c in range(mem.candidate_count[0]):
             i = mem.candidate_i[c]
             j = mem.candidate_j[c]
@@ -219,25 +223,25 @@ def contact_step_limit(h, resolution, y, sys, mem, work):
             dy = pos[j, 1] - pos[i, 1]
             dz = pos[j, 2] - pos[i, 2]
             dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-            gap = dist - sys.node_radius[i] - sys.node_radius[j]
+            gap = dist - system.node_radius[i] - system.node_radius[j]
             if gap <= 0.0:
                 continue
             approach = -((vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy
                          + (vel[j, 2] - vel[i, 2]) * dz) / dist
             if approach > 0.0:
-                tol = sys.onset_tolerance * min(sys.node_radius[i], sys.node_radius[j])
+                tol = system.onset_tolerance * min(system.node_radius[i], system.node_radius[j])
                 h = min(h, (gap + tol) / approach)
         for p in range(min(work.ints[INT_PAIR_COUNT], work.pair_i.shape[0])):
             i = work.pair_i[p]
             j = work.pair_j[p]
-            kbar = pair_hertz_stiffness(sys, i, j)
-            k_lin, c_lin = pair_linear_law(sys, kbar, i, j)
-            m_red = sys.node_mass[i] * sys.node_mass[j] / (sys.node_mass[i] + sys.node_mass[j])
-            lam = hysteresis_lambda(sys.normal_model,
-                                    sys.pair_alpha[sys.node_material[i], sys.node_material[j]],
-                                    kbar, max(work.pair_ddot[p], 0.0))
-            h = contact_step(h, resolution, sys.normal_model, work.pair_delta[p],
-                             work.pair_ddot[p], kbar, lam, sys.hertz_exponent, k_lin, c_lin,
+            kbar = pair_hertz_stiffness(system, i, j)
+            k_lin, c_lin = pair_linear_law(system, kbar, i, j)
+            m_i, m_j = system.node_mass[i], system.node_mass[j]
+            m_red = m_i * m_j / (m_i + m_j)
+            alpha = system.pair_alpha[system.node_material[i], system.node_material[j]]
+            lam = hysteresis_lambda(system.normal_model, alpha, kbar, max(work.pair_ddot[p], 0.0))
+            h = contact_step(h, resolution, system.normal_model, work.pair_delta[p],
+                             work.pair_ddot[p], kbar, lam, system.hertz_exponent, k_lin, c_lin,
                              m_red)
     return h
 
@@ -337,7 +341,7 @@ def _settle(y, y_cur, f_start, f_cur):
 
 
 @kernel
-def integrate_fixed(target, y, sys, mem, work, st, smp, parallel):
+def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel):
     """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
     ``max_displacement_fraction`` of its radius, and to land on ``target``, until
     ``t == target``; returns a status code. ``st.k[0]`` holds ``dy/dt`` (friction left out) at
@@ -346,71 +350,57 @@ def integrate_fixed(target, y, sys, mem, work, st, smp, parallel):
     and its rates alternate between ``y, st.k[0]`` and ``st.y_new, st.k[1]`` step by step and
     are left in ``y, st.k[0]`` on return. Returns ``PAUSED`` after the step that brings the
     accepted steps to ``st.pause_at[0]``; called again, it goes on as if it had not returned.
-    ``parallel``: None, or the net's passes on all cores (a compile-time switch)."""
-    n_state = y.shape[0]
-    n = sys.node_count
-    time_step = min(st.settings[5], st.settings[1])
-    disp_fraction = st.settings[3]
-    resolution = st.settings[6]
-    contacts_possible = sys.debris_type.shape[0] > 0 or sys.self_contact
-    friction = sys.debris_type.shape[0] > 0 and sys.friction_model != FRICTION_NONE
-    split = sys.damping_split != 0
-    energy_at = 6 * n + 3 * n * sys.slots_per_node
+    ``split``: None, or the threads' damping as the sub-flow ``D``; ``parallel``: None, or the
+    net's passes on all cores (compile-time switches)."""
+    n = system.node_count
+    resolution = st.settings.contact_resolution
+    friction = system.debris_type.shape[0] > 0 and system.friction_model != FRICTION_NONE
+    energy_at = energy_offset(n, system.slots_per_node)
     y_cur = y
     y_new = st.y_new
     f = st.k[0]
     f_new = st.k[1]
     f_start = st.k[0]
-    log_capacity = mem.log_a.shape[0]
-    while st.clock[0] < target:
-        t = st.clock[0]
-        if mem.log_count[0] + active_contact_count(sys, mem) + 1 > log_capacity:
+    clock = st.clock
+    while clock[CLOCK_TIME] < target:
+        t = clock[CLOCK_TIME]
+        if log_full(system, mem):
             _settle(y, y_cur, f_start, f)
             return LOG_FULL
-        h = time_step
-        if contacts_possible:
-            h = contact_step_limit(min(h, displacement_limit(y_cur, sys, disp_fraction)),
-                                   resolution, y_cur, sys, mem, work)
-        landing = False
-        if t + h >= target - 1e-12 * max(1.0, abs(target)):
-            h = target - t
-            landing = True
-        t_new = target if landing else t + h
+        h = bounded_step(st.settings.time_step, y_cur, system, st.settings)
+        if contacts_possible(system):
+            h = contact_step_limit(h, resolution, y_cur, system, mem, work)
+        h, t_new, _ = land(t, h, target)
         # V: the new positions, and the forces there at the predicted velocities
         run_verlet(parallel, True, y_new, y_cur, f, f_new, h, n)
-        rhs_without_friction(t_new, y_new, f_new, sys, mem, work, parallel)
+        rhs_without_friction(t_new, y_new, f_new, system, mem, work, split, parallel)
         st.counters[RHS_EVALUATIONS] += 1
-        status, refresh = update_memory(t_new, t, y_new, sys, mem, work, st.fail, st.atol)
+        status = settle_contacts(t_new, t, y_new, f_new, system, mem, work, st, True, split,
+                                 parallel)
         if status != OK:
             _settle(y, y_cur, f_start, f)
             return status
-        if refresh:
-            rhs_without_friction(t_new, y_new, f_new, sys, mem, work, parallel)
-            st.counters[RHS_EVALUATIONS] += 1
-        st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
         run_verlet(parallel, False, y_new, y_cur, f, f_new, h, n)
-        for c in range(energy_at, n_state):
+        for c in range(energy_at, energy_at + ENERGY_COUNT):
             y_new[c] += 0.5 * h * (f[c] + f_new[c])
         # F, then D
         if friction:
-            friction_impulses(h, y_new, sys, work)
-        if split:
-            damp_state(h, 0.0, h, y_new, sys, st, parallel)
+            friction_impulses(h, y_new, system, work)
+        if split is not None:
+            damp_state(h, 0.0, h, y_new, system, st, parallel)
         if not nodes_finite(y_new, n):
-            st.fail[0] = t
-            st.fail[1] = first_non_finite_node(y_new, n)
-            st.fail[2] = -1
-            st.fail[3] = h
+            st.fail[FAIL_TIME] = t
+            st.fail[FAIL_WHERE] = first_non_finite_node(y_new, n)
+            st.fail[FAIL_OTHER] = -1
+            st.fail[FAIL_VALUE] = h
             _settle(y, y_cur, f_start, f)
             return NOT_FINITE
         y_cur, y_new = y_new, y_cur
         f, f_new = f_new, f
-        st.clock[2] = t
-        st.clock[0] = t_new
+        clock[CLOCK_PREVIOUS] = t
+        clock[CLOCK_TIME] = t_new
         st.counters[ACCEPTED] += 1
-        if smp.count[0] < smp.time.shape[0]:
-            hold_thread_force_peak(y_cur, sys, work, smp.node_thread_force_peak[smp.count[0]])
-        if st.counters[ACCEPTED] >= st.pause_at[0]:
+        if step_done(y_cur, system, work, st, smp):
             _settle(y, y_cur, f_start, f)
             return PAUSED
     _settle(y, y_cur, f_start, f)

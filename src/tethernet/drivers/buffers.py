@@ -1,0 +1,164 @@
+"""The buffers of a compiled run (contact memory, right-hand-side scratch, stepper, samples),
+allocated from an assembled model, and the method's compile-time switches."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..kernels import layout
+from ..kernels.memory import find_candidates
+from ..kernels.rhs import rhs
+from ..kernels.state import new_damping, new_memory, new_work
+from ..kernels.steppers import drive
+from ..kernels.steppers.common import NORM_MAX, NORM_RMS, Samples, Settings, Stepper
+from ..model.net import highest_natural_frequency_bound
+from ..model.system import Model
+from ..results import ResultsWriter, recorded
+from .output import IntegrationError
+
+
+def pair_capacity(node_count: int) -> int:
+    """Most node-node contacts at once."""
+    return 6 * node_count + 64
+
+
+def candidate_capacity(node_count: int) -> int:
+    """Most self-contact candidate pairs."""
+    return 32 * node_count + 256
+
+
+def new_memory_and_work(model: Model, log_capacity: int | None = None):
+    """The contact memory and the right-hand side's scratch for ``model``; the contact-event
+    log holds ``log_capacity`` rows (default ``output.event_log_capacity``)."""
+    n = model.node_count
+    slots = model.system.slots_per_node
+    if log_capacity is None:
+        log_capacity = model.scenario.output.event_log_capacity
+    return (new_memory(n, slots, pair_capacity(n), log_capacity, candidate_capacity(n)),
+            new_work(n, model.net.thread_count, slots, pair_capacity(n),
+                     len(model.scenario.debris)))
+
+
+def time_step(model: Model) -> float:
+    """The semi-implicit method's fixed step (s): ``integrator.time_step``, or ``1 /
+    omega_max``, half the symplectic Euler bound ``2 / omega_max`` of the undamped threads (inf
+    without threads: the contacts and the stop times alone set the steps); 0 for the adaptive
+    methods."""
+    s = model.scenario.integrator
+    if s.method != "semi-implicit":
+        return 0.0
+    if s.time_step is not None:
+        return float(s.time_step)
+    omega = highest_natural_frequency_bound(model.net)
+    return 1.0 / omega if omega > 0.0 else math.inf
+
+
+def new_stepper(model: Model) -> Stepper:
+    s = model.scenario.integrator
+    n = len(model.y0)
+    h = time_step(model)
+    settings = Settings(rtol=float(s.rtol), max_step=float(s.max_step),
+                        min_step=float(s.min_step),
+                        max_displacement_fraction=float(s.max_displacement_fraction),
+                        norm=float(NORM_MAX if s.norm == "max" else NORM_RMS), time_step=h,
+                        contact_resolution=float(s.contact_resolution))
+    # the damping sub-flow's scratch (dopri5-rkc, semi-implicit), empty for the others
+    split = model_switches(model)[1]
+    damp = new_damping(*((model.system.node_mass, model.net.thread_count,
+                          len(model.system.thread_class)) if split else ((), 0, 0)))
+    base = n if s.method == "dopri5-rkc" else 0
+    clock = np.array([0.0, h, 0.0])
+    return Stepper(k=np.zeros((7, n)), y_new=np.zeros(n), y_tmp=np.zeros(n), err=np.zeros(n),
+                   atol=model.atol.copy(), settings=settings, clock=clock,
+                   counters=np.zeros(layout.COUNTER_COUNT, np.int64),
+                   pause_at=np.full(1, np.iinfo(np.int64).max), fail=np.full(4, np.nan),
+                   taut=np.zeros(model.net.thread_count, np.int8), base=np.zeros(base),
+                   damp=damp)
+
+
+def switches(method: str, parallel: bool) -> tuple:
+    """The compiled stepper's compile-time switches ``(fixed, split, parallel)`` of a method
+    (``kernels.steppers.drive.switches``). For ``parallel`` it starts numba's thread pool,
+    which numba starts when it compiles a parallel loop but not when it loads one from the
+    cache (the loop then crashed)."""
+    if parallel:
+        import numba
+
+        numba.get_num_threads()
+    return drive.switches(drive.METHODS[method], parallel)
+
+
+def model_switches(model: Model) -> tuple:
+    method = model.scenario.integrator.method
+    return switches("dopri5" if method == "scipy" else method,
+                    bool(model.system.parallel_threads))
+
+
+def new_samples(model: Model, rows: int) -> Samples:
+    n = model.node_count
+    p = model.net.thread_count
+    # the peak-hold of the thread force costs a pass over the threads per accepted step: it is
+    # kept (and its buffer has columns) only where output.record asks for it
+    peak = n if recorded(model.scenario, "node_thread_force_peak") else 0
+    z = np.zeros
+    return Samples(
+        count=z(1, np.int64), time=z(rows), node_position=z((rows, n, 3)),
+        node_velocity=z((rows, n, 3)), thread_tension=z((rows, p)),
+        node_thread_force=z((rows, n)), node_thread_force_peak=z((rows, peak)),
+        contact_force=z((rows, n, 3)), friction_state=z((rows, n), np.int8),
+        friction_limit=z((rows, n)), tangential_velocity=z((rows, n, 3)),
+        friction_force=z((rows, n, 3)), energy=z((rows, layout.SAMPLE_ENERGY_COUNT)),
+        momentum=z((rows, 3)), contact_count=z((rows, 2), np.int64))
+
+
+def sample_rows(model: Model) -> int:
+    """Rows of the sample buffer: ``output.chunk_samples``, or (0) about 16 MB of samples."""
+    rows = model.scenario.output.chunk_samples
+    if rows == 0:
+        row_bytes = sum(a.nbytes for a in new_samples(model, 1)[1:])
+        rows = int(min(1024, max(1, (16 << 20) // row_bytes)))
+    return rows
+
+
+
+def sample_shapes(smp: Samples):
+    return {name: (getattr(smp, name).shape[1:], getattr(smp, name).dtype)
+            for name in smp._fields if name != "count"}
+
+
+def grow_log(mem, rows: int):
+    """``mem`` with a contact-event log of ``rows`` rows (empty: the driver flushes it before),
+    so that no ``output.event_log_capacity`` stalls a run with more contacts in progress than
+    the log has rows (the stepper keeps one free per contact in progress)."""
+    log = {name: np.zeros(rows, getattr(mem, name).dtype)
+           for name in mem._fields if name.startswith("log_") and name != "log_count"}
+    return mem._replace(**log)
+
+
+def evaluate_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
+    """``f(t, y)`` with empty contact memory (for tests and the scipy reference)."""
+    mem, work = new_memory_and_work(model, 16)
+    dydt = np.zeros_like(y)
+    if model.system.self_contact and not find_candidates(y, model.system, mem, work):
+        raise IntegrationError(f"more than {len(mem.candidate_i)} self-contact candidate pairs")
+    _, split, parallel = model_switches(model)
+    rhs(t, y, dydt, model.system, mem, work, split, parallel)
+    return dydt
+
+
+def new_writer(model: Model, path: Path) -> ResultsWriter:
+    """Open the results file of ``model`` with its constants and sample datasets."""
+
+    net = model.net
+    return ResultsWriter(path, model.scenario, {
+        "node_mass": (net.node_mass, "kg"), "node_radius": (net.node_radius, "m"),
+        "thread_i": (net.thread_i + 1, "node number"),
+        "thread_j": (net.thread_j + 1, "node number"),
+        "thread_rest_length": (net.thread_rest_length, "m"),
+        "thread_stiffness": (net.thread_stiffness, "N/m"),
+        "beta": (np.array(model.system.beta), "s"),
+        "nodes_per_side": (np.array(net.nodes_per_side), "1")},
+        sample_shapes(new_samples(model, 1)), sample_rows(model))

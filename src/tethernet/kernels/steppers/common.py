@@ -1,0 +1,249 @@
+"""What every stepper shares: its buffers and settings (:class:`Stepper`, :class:`Settings`),
+the sample buffer (:class:`Samples`, :func:`record_sample`), and the pieces of a step that do not
+depend on the method -- the step's bound and its landing on a stop time, the rates the method
+integrates, and what happens after an accepted step (the contact memory, the threads' snaps, the
+peak hold, the pause).
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .. import kernel
+from ..contact import debris_pose
+from ..geometry import FACE_BOTTOM, FACE_GROUND, FACE_TOP, displacement_limit
+from ..layout import (ACCEPTED, ENERGY_COUNT, INT_PAIR_COUNT, OK, RHS_EVALUATIONS,
+                      SAMPLE_ACCUMULATED, SAMPLE_CONTACT_ELASTIC, SAMPLE_EVALUATIONS,
+                      SAMPLE_KINETIC, SAMPLE_THREAD_ELASTIC, SCALAR_CONTACT_ENERGY,
+                      THREAD_SNAPS, bristle_offset, energy_offset, velocity_offset)
+from ..memory import active_contact_count, update_memory
+from ..rhs import rhs, rhs_without_friction
+from ..state import Damping
+from ..threads import (count_snaps, hold_thread_force_peak, thread_elastic_energy,
+                       thread_force_on_nodes)
+
+NORM_MAX = 0
+NORM_RMS = 1
+
+
+class Settings(NamedTuple):
+    """A run's stepper settings (floats; ``integrator.*`` of the scenario)."""
+    rtol: float
+    max_step: float                   # s
+    min_step: float                   # s
+    max_displacement_fraction: float  # of a node's radius, per step
+    norm: float                       # NORM_MAX or NORM_RMS (dopri5)
+    time_step: float                  # s (semi-implicit; 0 for the adaptive steppers)
+    contact_resolution: float         # h (omega + c / m) per step in a contact (semi-implicit)
+
+
+class Stepper(NamedTuple):
+    k: np.ndarray          # (7, n) stages (the semi-implicit stepper: rows 0, 1 the rates)
+    y_new: np.ndarray      # (n,)
+    y_tmp: np.ndarray      # (n,)
+    err: np.ndarray        # (n,) error estimate
+    atol: np.ndarray       # (n,) per-component absolute tolerance
+    settings: Settings
+    clock: np.ndarray      # (3,) layout.CLOCK_*
+    counters: np.ndarray   # (COUNTER_COUNT,) int64, layout.ACCEPTED..
+    pause_at: np.ndarray   # (1,) int64: return PAUSED once counters[ACCEPTED] reaches it
+    fail: np.ndarray       # (4,) layout.FAIL_*
+    taut: np.ndarray       # (P,) int8: 1 where the thread was taut (T > 0) after the last step
+    # the damping sub-flow of dopri5-rkc and semi-implicit (rkc.py); empty otherwise
+    base: np.ndarray       # (n,) the state after the first damping half-step (dopri5-rkc)
+    damp: Damping
+
+
+class Samples(NamedTuple):
+    """The sample buffer; its fields are the output catalogue's sample fields."""
+    count: np.ndarray            # (1,) rows filled
+    time: np.ndarray             # (K,) s
+    node_position: np.ndarray    # (K, N, 3) m
+    node_velocity: np.ndarray    # (K, N, 3) m/s
+    thread_tension: np.ndarray   # (K, P) N
+    node_thread_force: np.ndarray  # (K, N) N, magnitude of the resultant thread force
+    node_thread_force_peak: np.ndarray  # (K, N or 0) N, its maximum over the accepted steps since
+    #   the previous sample (no snap is missed between samples); 0 columns where not recorded
+    contact_force: np.ndarray    # (K, N, 3) N: normal, tangential 1, tangential 2
+    friction_state: np.ndarray   # (K, N) int8: -1 no contact, 0 stick, 1 slip
+    friction_limit: np.ndarray   # (K, N) N, mu F_n
+    tangential_velocity: np.ndarray  # (K, N, 3) m/s
+    friction_force: np.ndarray   # (K, N, 3) N
+    energy: np.ndarray           # (K, SAMPLE_ENERGY_COUNT) J, layout.SAMPLE_*
+    momentum: np.ndarray         # (K, 3) kg m/s
+    contact_count: np.ndarray    # (K, 2) int: node-debris, node-node
+
+
+@kernel(inline="always")
+def contacts_possible(system):
+    """Whether any contact can happen: a debris, or self-contact."""
+    return system.debris_type.shape[0] > 0 or system.self_contact
+
+
+@kernel(inline="always")
+def bounded_step(h, y, system, settings):
+    """``h`` within ``max_step`` and, where contacts are possible, so short that no node moves
+    more than ``max_displacement_fraction`` of its radius (no step jumps across a thin body)."""
+    h = min(h, settings.max_step)
+    if contacts_possible(system):
+        h = min(h, displacement_limit(y, system, settings.max_displacement_fraction))
+    return h
+
+
+@kernel(inline="always")
+def land(t, h, target):
+    """The step ``h`` from ``t``, taken to ``target`` where it would reach it (within 1e-12
+    relative): returns ``(h, t_new, landing)``."""
+    if t + h >= target - 1e-12 * max(1.0, abs(target)):
+        return target - t, target, True
+    return h, t + h, False
+
+
+@kernel(inline="always")
+def log_full(system, mem):
+    """Whether the contact-event log might not hold the contacts that could end in the next
+    step (every active one and one more)."""
+    return mem.log_count[0] + active_contact_count(system, mem) + 1 > mem.log_a.shape[0]
+
+
+@kernel(inline="always")
+def rates(t, y, dydt, system, mem, work, fixed, split, parallel):
+    """The rates the method integrates: ``rhs``, or for the fixed step (``fixed`` not None)
+    ``rhs_without_friction``, since it applies the friction as impulses (verlet.py)."""
+    if fixed is None:
+        rhs(t, y, dydt, system, mem, work, split, parallel)
+    else:
+        rhs_without_friction(t, y, dydt, system, mem, work, split, parallel)
+
+
+@kernel(inline="always")
+def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel):
+    """After the step ``t -> t_new`` to ``y`` (``work`` holding the rates' evaluation there):
+    bring the contact memory up to date (``memory.update_memory``), evaluate the rates
+    ``dydt`` again where that changed ``y``, and count the threads' snaps. Returns a status
+    code (``OK`` or a failure)."""
+    status, refresh = update_memory(t_new, t, y, system, mem, work, st.fail, st.atol)
+    if status != OK:
+        return status
+    if refresh:
+        rates(t_new, y, dydt, system, mem, work, fixed, split, parallel)
+        st.counters[RHS_EVALUATIONS] += 1
+    st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
+    return OK
+
+
+@kernel(inline="always")
+def step_done(y, system, work, st, smp):
+    """The end of an accepted step at state ``y``: hold the threads' peak force for the next
+    sample; returns whether the accepted steps reached ``st.pause_at``."""
+    if smp.count[0] < smp.time.shape[0]:
+        hold_thread_force_peak(y, system, work, smp.node_thread_force_peak[smp.count[0]])
+    return st.counters[ACCEPTED] >= st.pause_at[0]
+
+
+@kernel
+def tangent_basis(nx, ny, nz, face, ax, ay, az):
+    """``t1``: the frame X axis on caps and the ground, the body axis on the lateral face and
+    rims, projected on the tangent plane; ``t2 = n x t1``."""
+    if face == FACE_TOP or face == FACE_BOTTOM or face == FACE_GROUND:
+        rx, ry, rz = 1.0, 0.0, 0.0
+        if abs(nx) > 0.9:
+            rx, ry, rz = 0.0, 1.0, 0.0
+    else:
+        rx, ry, rz = ax, ay, az
+    rn = rx * nx + ry * ny + rz * nz
+    tx, ty, tz = rx - rn * nx, ry - rn * ny, rz - rn * nz
+    m = math.sqrt(tx * tx + ty * ty + tz * tz)
+    tx, ty, tz = tx / m, ty / m, tz / m
+    return tx, ty, tz, ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx
+
+
+@kernel
+def record_sample(t, y, system, mem, work, st, smp, split, parallel):
+    """Write the state and diagnostics at ``t`` into the next row of ``smp``."""
+    row = smp.count[0]
+    n = system.node_count
+    s_count = system.slots_per_node
+    rhs(t, y, st.y_tmp, system, mem, work, split, parallel)
+    st.counters[SAMPLE_EVALUATIONS] += 1
+    pos = y[: velocity_offset(n)].reshape((n, 3))
+    vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
+    smp.time[row] = t
+    for i in range(n):
+        for c in range(3):
+            smp.node_position[row, i, c] = pos[i, c]
+            smp.node_velocity[row, i, c] = vel[i, c]
+    contact_energy = work.scalars[SCALAR_CONTACT_ENERGY]
+    debris_contacts = 0
+    for i in range(n):
+        best = -1
+        for s in range(s_count):
+            kk = i * s_count + s
+            if work.slot_delta[kk] > 0.0:
+                debris_contacts += 1
+                if best < 0 or work.slot_fn[kk] > work.slot_fn[best]:
+                    best = kk
+        smp.contact_force[row, i, :] = 0.0
+        smp.friction_state[row, i] = -1
+        smp.friction_limit[row, i] = 0.0
+        smp.tangential_velocity[row, i, :] = 0.0
+        smp.friction_force[row, i, :] = 0.0
+        if best < 0:
+            continue
+        local = best % s_count
+        d = 0
+        while d + 1 < system.debris_slot_offset.shape[0] and \
+                system.debris_slot_offset[d + 1] <= local:
+            d += 1
+        _, _, _, ax, ay, az = debris_pose(system, d)
+        nx, ny, nz = work.slot_normal[best, 0], work.slot_normal[best, 1], work.slot_normal[best, 2]
+        t1x, t1y, t1z, t2x, t2y, t2z = tangent_basis(nx, ny, nz, work.slot_face[best], ax, ay,
+                                                      az)
+        fx, fy, fz = work.slot_ft[best, 0], work.slot_ft[best, 1], work.slot_ft[best, 2]
+        smp.contact_force[row, i, 0] = work.slot_fn[best]
+        if work.slot_slip[best] >= 0:
+            smp.contact_force[row, i, 1] = fx * t1x + fy * t1y + fz * t1z
+            smp.contact_force[row, i, 2] = fx * t2x + fy * t2y + fz * t2z
+            smp.friction_state[row, i] = work.slot_slip[best]
+            smp.friction_limit[row, i] = work.slot_mufn[best]
+            for c in range(3):
+                smp.tangential_velocity[row, i, c] = work.slot_vt[best, c]
+                smp.friction_force[row, i, c] = work.slot_ft[best, c]
+    smp.contact_count[row, 0] = debris_contacts
+    smp.contact_count[row, 1] = (min(work.ints[INT_PAIR_COUNT], work.pair_i.shape[0])
+                                  if system.self_contact else 0)
+    # thread forces alone, for the per-node resultant (paper Fig. 7)
+    thread_force_on_nodes(y, system, work)
+    for p in range(work.tension.shape[0]):
+        smp.thread_tension[row, p] = work.tension[p]
+    peak = smp.node_thread_force_peak.shape[1] > 0
+    kinetic = 0.0
+    px = 0.0
+    py = 0.0
+    pz = 0.0
+    for i in range(n):
+        m = system.node_mass[i]
+        fx, fy, fz = work.force[i, 0], work.force[i, 1], work.force[i, 2]
+        smp.node_thread_force[row, i] = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if peak:
+            smp.node_thread_force_peak[row, i] = max(smp.node_thread_force_peak[row, i],
+                                                     smp.node_thread_force[row, i])
+        kinetic += 0.5 * m * (vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
+        px += m * vel[i, 0]
+        py += m * vel[i, 1]
+        pz += m * vel[i, 2]
+    e_at = energy_offset(n, s_count)
+    smp.energy[row, SAMPLE_KINETIC] = kinetic
+    smp.energy[row, SAMPLE_THREAD_ELASTIC] = thread_elastic_energy(
+        pos, system.thread_i, system.thread_j, system.thread_rest_length,
+        system.thread_stiffness)
+    smp.energy[row, SAMPLE_CONTACT_ELASTIC] = contact_energy
+    for e in range(ENERGY_COUNT):
+        smp.energy[row, SAMPLE_ACCUMULATED + e] = y[e_at + e]
+    smp.momentum[row, 0] = px
+    smp.momentum[row, 1] = py
+    smp.momentum[row, 2] = pz
+    smp.count[0] = row + 1
+    if row + 1 < smp.time.shape[0]:
+        smp.node_thread_force_peak[row + 1, :] = 0.0

@@ -1,0 +1,95 @@
+"""The driver of the compiled steppers: :func:`start` and :func:`advance`.
+
+:func:`advance` steps inside compiled code through a list of stop times (output samples and
+force-law breakpoints) and returns to Python only when its sample buffer is full, the
+contact-event log needs flushing, the accepted steps reach ``Stepper.pause_at`` (so that the
+driver in Python can write, report progress and heed signals), the run ends, or the
+integration fails.
+
+The method is an explicit code (:data:`METHODS`); the kernels receive it as compile-time
+switches (:func:`switches`: ``fixed``, ``split``, ``parallel``, each None or True, see
+``kernels/__init__.py``), so a run compiles its own method's code only:
+
+===============  =======  =======  ==================================================
+method           fixed    split    stepping
+===============  =======  =======  ==================================================
+dopri5           None     None     dopri5.integrate_to
+dopri5-rkc       None     True     dopri5.integrate_to, rkc.py's damping around steps
+semi-implicit    True     True     verlet.integrate_fixed, rkc.py's damping after steps
+===============  =======  =======  ==================================================
+"""
+
+from .. import kernel
+from ..layout import (BUFFER_FULL, CLOCK_STEP, CLOCK_TIME, DONE, FAIL_OTHER, FAIL_TIME,
+                      FAIL_WHERE, PAIR_OVERFLOW, RHS_EVALUATIONS)
+from ..memory import find_candidates, update_memory
+from ..threads import count_snaps
+from .common import rates, record_sample
+from .dopri5 import initial_step, integrate_to
+from .verlet import integrate_fixed
+
+DOPRI5 = 0
+DOPRI5_RKC = 1
+SEMI_IMPLICIT = 2
+METHODS = {"dopri5": DOPRI5, "dopri5-rkc": DOPRI5_RKC, "semi-implicit": SEMI_IMPLICIT}
+
+
+def switches(method: int, parallel: bool) -> tuple:
+    """The compile-time switches ``(fixed, split, parallel)`` of the method code ``method``
+    (:data:`METHODS`; module docstring): each True, or None where the method does not use it."""
+    if method not in METHODS.values():
+        raise ValueError(f"unknown method code {method}: one of {sorted(METHODS.values())}")
+
+    def on(flag: bool):
+        return True if flag else None
+
+    return (on(method == SEMI_IMPLICIT), on(method in (DOPRI5_RKC, SEMI_IMPLICIT)),
+            on(parallel))
+
+
+@kernel
+def start(y, system, mem, work, st, fixed, split, parallel):
+    """Evaluate the rates at ``(t0, y0)`` (``common.rates``), register contacts present at
+    ``t0`` and pick the first step."""
+    t = st.clock[CLOCK_TIME]
+    if system.self_contact and not find_candidates(y, system, mem, work):
+        st.fail[FAIL_TIME] = t
+        st.fail[FAIL_WHERE] = mem.candidate_i.shape[0]
+        st.fail[FAIL_OTHER] = mem.candidate_i.shape[0]
+        return PAIR_OVERFLOW
+    rates(t, y, st.k[0], system, mem, work, fixed, split, parallel)
+    st.counters[RHS_EVALUATIONS] += 1
+    count_snaps(work.tension, st.taut)  # sets the threads' state at t0; no snap yet
+    status, refresh = update_memory(t, t, y, system, mem, work, st.fail, st.atol)
+    if refresh:
+        rates(t, y, st.k[0], system, mem, work, fixed, split, parallel)
+        st.counters[RHS_EVALUATIONS] += 1
+    if st.clock[CLOCK_STEP] <= 0.0:
+        st.clock[CLOCK_STEP] = initial_step(t, y, st.k[0], system, mem, work, st,
+                                            int(st.settings.norm), split, parallel)
+    return status
+
+
+@kernel
+def advance(stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp, fixed, split,
+            parallel):
+    """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
+    in ``stop_is_sample``; return a status code (``DONE``, ``BUFFER_FULL``, ``LOG_FULL``,
+    ``PAUSED`` or a negative failure). ``fixed``, ``split``, ``parallel``: the method's
+    compile-time switches (module docstring)."""
+    capacity = smp.time.shape[0]
+    while stop_index[0] < stop_time.shape[0]:
+        if stop_is_sample[stop_index[0]] and smp.count[0] >= capacity:
+            return BUFFER_FULL
+        if fixed is None:
+            status = integrate_to(stop_time[stop_index[0]], y, system, mem, work, st, smp,
+                                  split, parallel)
+        else:
+            status = integrate_fixed(stop_time[stop_index[0]], y, system, mem, work, st, smp,
+                                     split, parallel)
+        if status != DONE:
+            return status
+        if stop_is_sample[stop_index[0]]:
+            record_sample(st.clock[CLOCK_TIME], y, system, mem, work, st, smp, split, parallel)
+        stop_index[0] += 1
+    return DONE
