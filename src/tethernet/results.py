@@ -3,13 +3,15 @@
 Layout (axis order as numpy/h5py see it; MATLAB's ``h5read`` reverses it, so
 ``node_position`` reads there as ``3 x nodes x samples``):
 
-* ``/samples/<name>``: time series, first axis = sample, chunked and gzip-compressed, each
-  with ``units`` and ``description`` attributes (see :data:`SAMPLE_FIELDS`).
-* ``/contact_events``: one row per contact (compound dataset, see :data:`EVENT_FIELDS`).
+* ``/samples/<name>``: time series, first axis = sample, chunked and lzf-compressed, each
+  with ``units`` and ``description`` attributes (see
+  :data:`tethernet.model.outputs.SAMPLE_FIELDS`).
+* ``/contact_events``: one row per contact (compound dataset, see
+  :data:`tethernet.model.outputs.CONTACT_EVENT_FIELDS`).
 * ``/net``: constants (node mass and radius, threads 1-based, ``beta``).
 * root attributes: ``scenario`` (resolved TOML), ``status`` (``running``, ``complete``,
   ``failed``), ``message``, ``pid`` and ``hostname`` of the writing process, the summary
-  figures and the capture events.
+  figures and the events ``event_<name>`` (:data:`tethernet.model.outputs.EVENTS`).
 
 The sample datasets carry Fletcher32 checksums: a corrupted chunk is refused on reading
 (:class:`ResultsFileError`). The writer flushes after every appended chunk and checks the
@@ -32,32 +34,11 @@ import h5py
 import numpy as np
 
 from . import __version__
+from .model.outputs import CONTACT_EVENT_DOC, CONTACT_EVENT_FIELDS, EVENTS, SAMPLE_FIELDS
 from .model.scenario import Scenario, from_dict
 
-# name: (units, description)
-SAMPLE_FIELDS: dict[str, tuple[str, str]] = {
-    "time": ("s", "sample time"),
-    "node_position": ("m", "node positions (samples, nodes, 3)"),
-    "node_velocity": ("m/s", "node velocities (samples, nodes, 3)"),
-    "thread_tension": ("N", "thread tension T_p (samples, threads)"),
-    "node_thread_force": ("N", "magnitude of the resultant thread force on each node"),
-    "node_thread_force_peak": ("N", "maximum of node_thread_force over the accepted steps "
-                                    "since the previous sample"),
-    "contact_force": ("N", "node-debris contact force: normal, tangential t1, tangential t2 "
-                           "(t1 = frame X on caps and ground, the body axis on the lateral face;"
-                           " t2 = n x t1)"),
-    "friction_state": ("1", "-1 no debris contact, 0 sticking, 1 slipping"),
-    "friction_limit": ("N", "mu F_n of the node's debris contact"),
-    "tangential_velocity": ("m/s", "tangential velocity v_t at the debris contact (3)"),
-    "friction_force": ("N", "friction force F_t on the node (3)"),
-    "energy": ("J", "kinetic, thread elastic, contact elastic (incl. bristles), thread "
-                    "dissipated, contact dissipated, external work, bristle reset work"),
-    "momentum": ("kg m/s", "total linear momentum"),
-    "contact_count": ("1", "simultaneous contacts: node-debris, node-node"),
-}
-
 # written whatever output.record says: the summary and the energy balance need them
-ALWAYS_RECORDED = ("time", "energy", "momentum")
+ALWAYS_RECORDED = tuple(name for name, f in SAMPLE_FIELDS.items() if f.always)
 
 
 def recorded(scenario, name: str) -> bool:
@@ -67,18 +48,10 @@ def recorded(scenario, name: str) -> bool:
 
 
 # node-debris contact samples, not written for a run without debris
-DEBRIS_CONTACT_FIELDS = ("contact_force", "friction_state", "friction_limit",
-                         "tangential_velocity", "friction_force")
+DEBRIS_CONTACT_FIELDS = tuple(name for name, f in SAMPLE_FIELDS.items() if f.debris_only)
 
-EVENT_FIELDS = [("body_a", "i8"), ("body_b", "i8"), ("debris", "i8"), ("onset_s", "f8"),
-                ("end_s", "f8"), ("v0", "f8"), ("restitution", "f8"),
-                ("exit_speed_ratio", "f8"), ("peak_normal_force", "f8"), ("peak_time_s", "f8")]
-EVENT_DTYPE = np.dtype(EVENT_FIELDS)
-EVENT_DOC = ("body_a: node number; body_b: node number (self-contact) or -face code "
-             "(1 top, 2 lateral, 3 bottom, 4 top rim, 5 bottom rim, 6 ground); debris: index or "
-             "-1; onset_s, end_s: s (end nan if still in contact); v0: onset approach speed, "
-             "m/s; restitution: 1 - alpha_c v0; exit_speed_ratio: separation speed / v0; "
-             "peak_normal_force: N; peak_time_s: s")
+# one row of /contact_events
+EVENT_DTYPE = np.dtype([(name, f.dtype) for name, f in CONTACT_EVENT_FIELDS.items()])
 
 
 class ResultsFileError(ValueError):
@@ -140,10 +113,11 @@ class ResultsWriter:
             ds = s.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape),
                                   dtype=dtype, chunks=(chunk_rows, *shape),
                                   compression="lzf", shuffle=True, fletcher32=True)
-            ds.attrs["units"], ds.attrs["description"] = SAMPLE_FIELDS[name]
+            ds.attrs["units"] = SAMPLE_FIELDS[name].unit
+            ds.attrs["description"] = SAMPLE_FIELDS[name].description
         ev = f.create_dataset("contact_events", shape=(0,), maxshape=(None,), dtype=EVENT_DTYPE,
                               chunks=(4096,), compression="gzip")
-        ev.attrs["description"] = EVENT_DOC
+        ev.attrs["description"] = CONTACT_EVENT_DOC
         self.kept_time = math.nan  # time of the last sample flushed to disk
         self.file.flush()
 
@@ -203,14 +177,11 @@ def _attr(v):
     return v
 
 
-ENERGY_TERMS = ("kinetic", "thread elastic", "contact elastic", "thread dissipated",
-                "contact dissipated", "external work", "bristle reset work")
-
-
 def energy_total(energy: np.ndarray) -> np.ndarray:
     """``E_kin + E_el + E_el,contact + E_diss,threads + E_diss,contacts - W_ext - W_reset``
     per sample (J), constant in an exact solution: the work-energy balance of a run.
-    ``energy`` is the (samples, 7) ``energy`` array."""
+    ``energy`` is the (samples, 7) ``energy`` array, its columns
+    :data:`tethernet.model.outputs.ENERGY_TERMS`."""
     return energy[:, :5].sum(axis=1) - energy[:, 5] - energy[:, 6]
 
 
@@ -223,11 +194,9 @@ SUMMARY_KEYS = ("simulated_time_s", "wall_time_s", "compile_time_s", "steps_acce
 class Results:
     """A results file, read lazily: each array is loaded from disk on first access.
 
-    Arrays (SI units, first axis = sample): ``time``, ``node_position`` (samples, nodes, 3),
-    ``node_velocity``, ``thread_tension`` (samples, threads), ``node_thread_force`` (samples,
-    nodes), ``contact_force`` (samples, nodes, 3), ``friction_state``, ``friction_limit``,
-    ``tangential_velocity``, ``friction_force``, ``energy`` (samples, 6), ``momentum``,
-    ``contact_count``. :meth:`read` reads a slice without loading the rest (large files).
+    Arrays (SI units, first axis = sample): the recorded sample datasets, by name, with the
+    shapes and units of :data:`tethernet.model.outputs.SAMPLE_FIELDS`. :meth:`read` reads a
+    slice without loading the rest (large files).
     """
 
     def __init__(self, path: str | Path):
@@ -322,7 +291,7 @@ class Results:
     @property
     def events(self) -> dict[str, float | None]:
         return {k: _float_or_none(self.attrs.get(f"event_{k}"))
-                for k in ("first_contact", "closure", "reopen")}
+                for k in EVENTS}
 
     @property
     def summary(self) -> dict[str, Any]:

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from .materials import BUILTIN_MATERIALS, BUILTIN_PAIRS, ContactPair, Material, pair_key
+from .outputs import SAMPLE_FIELDS
 
 
 class ScenarioError(ValueError):
@@ -412,8 +413,6 @@ def validate(s: Scenario) -> Scenario:
                             f"with integrator.method = {s.integrator.method!r}: a fixed step "
                             "applies only to method 'semi-implicit' (the others choose their "
                             "steps; bound them with integrator.max_step)")
-    from ..results import SAMPLE_FIELDS
-
     for name in s.output.record:
         if name != "all" and name not in SAMPLE_FIELDS:
             raise ScenarioError(f"output.record: {name!r} is not a sample dataset; allowed: "

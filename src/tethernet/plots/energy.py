@@ -3,7 +3,8 @@ validation check of Section IV.A; SPEC 13)."""
 
 from __future__ import annotations
 
-from ..results import ENERGY_TERMS, energy_total
+from ..model.outputs import ENERGY_TERMS
+from ..results import energy_total
 from .common import finish_time_axes, new_figure, save, title, window_rows
 
 

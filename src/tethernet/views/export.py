@@ -40,8 +40,8 @@ from xml.sax.saxutils import quoteattr
 import h5py
 import numpy as np
 
+from ..model.outputs import CONTACT_EVENT_DOC as EVENT_DOC, SAMPLE_FIELDS
 from ..plots.common import nodes_per_side
-from ..results import EVENT_DOC, SAMPLE_FIELDS
 from ._common import BLOCK_ROWS, debris_extent, debris_mesh, sample_times
 
 #: units of the net arrays (kept in the file's /net attributes; these are the fallbacks)
