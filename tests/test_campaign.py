@@ -20,6 +20,7 @@ from tethernet.campaign.metrics import cylinder_points, opening_ratio
 from tethernet.campaign.report import campaign_report, probability_bins, wilson_interval
 from tethernet.campaign.spec import from_dict, run_overrides
 from tethernet.campaign.table import TIME_COLUMNS, read_table
+from tethernet.model.scenario import ScenarioDeprecationWarning
 
 pytestmark = pytest.mark.slow  # campaigns of whole runs in worker processes
 
@@ -221,6 +222,18 @@ BAD = [
 def test_bad_campaigns_get_clear_errors(data, message):
     with pytest.raises(CampaignError, match=message):
         from_dict(data)
+
+
+def test_deprecated_parameter_key_is_read_in_its_current_form():
+    """A parameter on a flat method option of earlier versions (``integrator.rtol``), scaled
+    from its base value, varies ``integrator.dopri5.rtol`` (with a deprecation warning)."""
+    data = small_campaign(parameters=[{"key": "integrator.rtol", "apply": "scale",
+                                       "distribution": "uniform", "low": 0.5, "high": 2.0}])
+    with pytest.warns(ScenarioDeprecationWarning, match=r"integrator\.dopri5\.rtol"):
+        c = from_dict(data)
+    (p,) = c.parameters
+    assert (p.name, p.key) == ("integrator.rtol", "integrator.dopri5.rtol")
+    assert run_overrides(c, {p.name: 2.0})[p.key] == pytest.approx(2e-6)
 
 
 def test_bad_campaign_files(tmp_path):

@@ -84,7 +84,10 @@ def test_summary_text(short_run):
     (["--set", "bogus=3"], "bogus"),
     (["--set", "contact.normal=hertz"], "contact.normal"),
     (["--set", "net.material=steel"], "net.material"),
-    (["--set", "integrator.rtol=0"], "integrator.rtol"),
+    (["--set", "integrator.dopri5.rtol=0"], "integrator.dopri5.rtol"),
+    (["--set", "integrator.semi_implicit.time_step=1e-4"], "integrator.semi_implicit.time_step"),
+    (["--set", "integrator.method=scipy", "--set", "contact.self_contact=true"],
+     "contact.self_contact = true"),
     (["--set", "duration"], "duration"),
 ])
 def test_bad_input_exits_2_with_one_line(args, field, tmp_path):
@@ -96,6 +99,19 @@ def test_bad_input_exits_2_with_one_line(args, field, tmp_path):
     assert len(lines) == 1, p.stderr
     assert field in lines[0]
     assert not (tmp_path / "x" / "results.h5").exists()
+
+
+def test_deprecated_key_warns_in_one_line(tmp_path):
+    """A flat method option of earlier versions (``integrator.rtol``) still works: one line
+    ``warning: ...`` naming its new form, then the run (here refused, as rtol = 0)."""
+    p = cli("run", "deployment", "--set", "integrator.rtol=0", "--out", str(tmp_path / "x"),
+            "--no-figures", "-q", cwd=tmp_path)
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    lines = [line for line in p.stderr.splitlines() if line.strip()]
+    assert len(lines) == 2, p.stderr
+    assert lines[0].startswith("warning: integrator.rtol is deprecated")
+    assert "integrator.dopri5.rtol" in lines[0]
+    assert lines[1].startswith("error: integrator.dopri5.rtol = 0.0")
 
 
 def test_bad_override_path_exits_2(tmp_path):

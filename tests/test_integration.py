@@ -195,7 +195,7 @@ def test_compiled_stepper_matches_scipy(scipy_reference, tmp_path, tol, bound):
     t_ref, p_ref = scipy_reference
     over = {"duration": 0.5}
     if tol is not None:
-        over.update({"integrator.rtol": tol, "integrator.atol": tol})
+        over.update({"integrator.dopri5.rtol": tol, "integrator.dopri5.atol": tol})
     model = assemble(load_scenario("deployment", over))
     r = runner.run_model(model, tmp_path)
     np.testing.assert_allclose(r.time, t_ref, atol=1e-12)
@@ -247,7 +247,7 @@ def test_two_node_thread_oscillator(tmp_path):
     half = math.pi / w
     s = load_scenario({"name": "oscillator", "duration": 1.5 * half,
                        "net": {"beta": 0.0}, "contact": {"self_contact": False},
-                       "integrator": {"rtol": 1e-10, "atol": 1e-12},
+                       "integrator": {"dopri5": {"rtol": 1e-10, "atol": 1e-12}},
                        "output": {"interval": half / 200}})
     pos = np.array([[0.0, 0.0, 0.0], [l0, 0.0, 0.0]])
     vel = np.array([[-v * m2 / (m1 + m2), 0, 0], [v * m1 / (m1 + m2), 0, 0]])

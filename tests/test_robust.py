@@ -320,7 +320,8 @@ def test_bracket_index_override_is_the_dotted_one():
     ("deployment", ["net.nodes_per_side=10000"], "net.nodes_per_side = 10000 gives"),
     ("deployment", ["output.chunk_samples=1000000000"],
      "output.chunk_samples = 1000000000 buffers that many samples"),
-    ("capture", ["integrator.method=semi-implicit", "integrator.time_step=1e-3"],
+    ("capture", ["integrator.method=semi-implicit",
+                 "integrator.semi_implicit.time_step=1e-3"],
      "beyond the semi-implicit stability bound 2 / omega_max = 0.0001434 s"),
 ])
 def test_setting_that_would_hang_or_lie_is_refused(scenario, settings, expected, tmp_path):

@@ -5,12 +5,20 @@ materials and pairs are data; scenarios are validated before any work)."""
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+import warnings
+from pathlib import Path
 
 import pytest
 
-from tethernet.model.scenario import (Scenario, ScenarioError, builtin_names, load_scenario,
+from tethernet.model.scenario import (Scenario, ScenarioDeprecationWarning, ScenarioError,
+                                      builtin_names, builtin_path, load_scenario,
                                       parse_override)
 from tethernet.model.system import assemble
+
+SRC = Path(__file__).resolve().parents[1] / "src"
 
 TITANIUM = {"density": 4500.0, "young_modulus": 110e9, "shear_modulus": 44e9,
             "poisson_ratio": 0.34}
@@ -37,8 +45,20 @@ BAD_INPUTS = [
                  id="zero-length"),
     pytest.param({"net": {"thread_radius": -1e-3}}, "net.thread_radius", "> 0",
                  id="negative-radius"),
-    pytest.param({"integrator": {"rtol": 0.0}}, "integrator.rtol", "> 0", id="rtol=0"),
-    pytest.param({"integrator": {"atol": -1e-6}}, "integrator.atol", "> 0", id="atol<0"),
+    pytest.param({"integrator": {"dopri5": {"rtol": 0.0}}}, "integrator.dopri5.rtol", "> 0",
+                 id="rtol=0"),
+    pytest.param({"integrator": {"dopri5": {"atol": -1e-6}}}, "integrator.dopri5.atol", "> 0",
+                 id="atol<0"),
+    pytest.param({"integrator": {"dopri5": {"norm": "l2"}}}, "integrator.dopri5.norm", "'rms'",
+                 id="unknown-norm"),
+    pytest.param({"integrator": {"dopri5": {"time_step": 1e-4}}},
+                 "integrator.dopri5.time_step", "atol, norm, rtol", id="option-in-wrong-table"),
+    pytest.param({"integrator": {"semi_implicit": 1e-4}}, "integrator.semi_implicit", "table",
+                 id="value-for-option-table"),
+    pytest.param({"integrator": {"method": "semi-implicit",
+                                 "semi_implicit": {"contact_resolution": 2.0}}},
+                 "integrator.semi_implicit.contact_resolution", "(0, 2)",
+                 id="contact_resolution=2"),
     pytest.param({"integrator": {"bristle_atol": 0.0}}, "integrator.bristle_atol", "> 0",
                  id="bristle_atol=0"),
     pytest.param({"integrator": {"bristle_rtol": -1e-4}}, "integrator.bristle_rtol", ">= 0",
@@ -205,7 +225,7 @@ def test_round_trip_with_everything(tmp_path):
         "debris": [{"type": "cylinder", "center": [0.0, 0.0, -3.0], "material": "titanium"},
                    {"type": "ground", "center": [0.0, 0.0, -10.0]}],
         "contact": {"normal": "zhang_sharf", "friction": "johnson", "geometry": "faces"},
-        "integrator": {"rtol": 1e-7, "norm": "rms"},
+        "integrator": {"dopri5": {"rtol": 1e-7, "norm": "rms"}},
         "output": {"interval": 0.02, "windows": [[0.1, 0.2, 0.001]]},
     })
     assert math.isinf(s.applied_forces[0].end)
@@ -227,3 +247,138 @@ def test_unknown_scenario_name():
     with pytest.raises(ScenarioError) as info:
         load_scenario("no-such-scenario")
     _check_message(info.value, "no-such-scenario", "deployment")
+
+
+# -- the method options: [integrator.dopri5], [integrator.semi_implicit] --------------------
+
+SEMI = {"integrator.method": "semi-implicit"}
+
+
+def test_method_tables_fill_the_flat_attributes():
+    """``[integrator.dopri5]`` and ``[integrator.semi_implicit]`` are read into the
+    integrator's own attributes (``s.integrator.rtol``, ``.time_step``...)."""
+    s = load_scenario({"integrator": {"dopri5": {"rtol": 1e-7, "atol": 1e-8, "norm": "rms"}}})
+    assert (s.integrator.rtol, s.integrator.atol, s.integrator.norm) == (1e-7, 1e-8, "rms")
+    s = load_scenario({"integrator": {"method": "semi-implicit", "semi_implicit": {
+        "time_step": 1e-4, "contact_resolution": 0.5}}})
+    assert (s.integrator.time_step, s.integrator.contact_resolution) == (1e-4, 0.5)
+    rkc = load_scenario("capture", {"integrator.method": "dopri5-rkc",
+                                    "integrator.dopri5.rtol": 1e-7})
+    assert rkc.integrator.rtol == 1e-7  # dopri5-rkc is dopri5 with the damping sub-flow
+
+
+def test_set_a_method_option():
+    """``--set integrator.dopri5.rtol=1e-7`` (as the command line parses it)."""
+    s = load_scenario("capture", dict([parse_override("integrator.dopri5.rtol=1e-7")]))
+    assert s.integrator.rtol == 1e-7
+
+
+@pytest.mark.parametrize("data, overrides", [
+    pytest.param({"integrator": {"rtol": 1e-7}}, {}, id="file"),
+    pytest.param({}, {"integrator.rtol": 1e-7}, id="override"),
+    pytest.param({"integrator": {"dopri5": {"rtol": 1e-3}}}, {"integrator.rtol": 1e-7},
+                 id="override-over-table"),
+])
+def test_flat_options_of_earlier_versions_still_work(data, overrides):
+    """``integrator.rtol`` (before the method tables) is read as ``integrator.dopri5.rtol``,
+    with a deprecation warning naming the new key."""
+    with pytest.warns(ScenarioDeprecationWarning, match=r"integrator\.dopri5\.rtol"):
+        s = load_scenario(data, overrides)
+    assert s.integrator.rtol == 1e-7
+
+
+def test_flat_and_table_option_both_given():
+    with pytest.raises(ScenarioError) as info, pytest.warns(ScenarioDeprecationWarning):
+        load_scenario({"integrator": {"rtol": 1e-7, "dopri5": {"rtol": 1e-8}}})
+    _check_message(info.value, "integrator.rtol", "integrator.dopri5.rtol")
+
+
+def test_deprecation_is_said_once_per_process():
+    """A process that loads a scenario with a flat option many times (a campaign's worker)
+    says so once, on stderr, though Python hides DeprecationWarning outside ``__main__``."""
+    code = ("from tethernet.model.scenario import load_scenario\n"
+            "for _ in range(3):\n"
+            "    load_scenario('capture', {'integrator.rtol': 1e-7})\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": str(SRC)}, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stderr.count("ScenarioDeprecationWarning") == 1, p.stderr
+
+
+@pytest.mark.parametrize("overrides, field, allowed", [
+    pytest.param({"integrator.semi_implicit.time_step": 1e-4}, "integrator.semi_implicit",
+                 "'semi-implicit'", id="time_step-with-dopri5"),
+    pytest.param({"integrator.method": "dopri5-rkc",
+                  "integrator.semi_implicit.contact_resolution": 0.5},
+                 "integrator.semi_implicit.contact_resolution", "'semi-implicit'",
+                 id="contact_resolution-with-dopri5-rkc"),
+    pytest.param({**SEMI, "integrator.dopri5.rtol": 1e-7}, "integrator.dopri5.rtol",
+                 "'dopri5', 'dopri5-rkc' or 'scipy'", id="rtol-with-semi-implicit"),
+])
+def test_option_of_another_method_refused(overrides, field, allowed):
+    """An option the chosen method does not read is refused, naming it, the method and the
+    methods it applies to (rather than silently ignored)."""
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("capture", overrides)
+    _check_message(info.value, field, allowed)
+    assert "integrator.method" in str(info.value)
+
+
+def test_option_of_another_method_at_its_default_is_accepted():
+    """A table of another method that keeps the defaults changes nothing and loads, so that a
+    written scenario can switch method by an override."""
+    semi = load_scenario("capture", {**SEMI, "integrator.semi_implicit.time_step": 1e-4,
+                                     "integrator.semi_implicit.contact_resolution": 0.5})
+    base = load_scenario("capture", SEMI).to_dict()
+    assert load_scenario(base, {"integrator.method": "dopri5"}).integrator.method == "dopri5"
+    with pytest.raises(ScenarioError):  # not once a value is changed
+        load_scenario(semi.to_dict(), {"integrator.method": "dopri5"})
+
+
+def test_written_scenario_holds_the_tables_of_its_method():
+    """``to_toml`` writes the method options in their table, only those of the method."""
+    text = load_scenario("capture").to_toml()
+    assert "[integrator.dopri5]" in text and "semi_implicit" not in text
+    semi = load_scenario("capture", {**SEMI, "integrator.semi_implicit.time_step": 1e-4})
+    text = semi.to_toml()
+    assert "[integrator.semi_implicit]\ntime_step = 0.0001\ncontact_resolution = 0.25" in text
+    assert "dopri5" not in text and "\nrtol" not in text
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_builtin_scenarios_use_the_current_keys(name):
+    """No built-in scenario uses a deprecated key (their comments name the current ones)."""
+    text = builtin_path(name).read_text()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ScenarioDeprecationWarning)
+        load_scenario(name)
+    for old in ("rtol", "atol", "norm", "time_step", "contact_resolution"):
+        assert f"integrator.{old}" not in text, old
+
+
+def test_builtin_campaigns_use_the_current_keys():
+    from tethernet.campaign import builtin_campaigns
+    from tethernet.campaign.spec import builtin_campaign_path
+
+    for name in builtin_campaigns():
+        text = builtin_campaign_path(name).read_text()
+        for old in ("rtol", "atol", "norm", "time_step", "contact_resolution"):
+            assert f"integrator.{old}" not in text, (name, old)
+
+
+@pytest.mark.parametrize("overrides, named", [
+    pytest.param({}, "with debris and contact.self_contact = true:", id="capture"),
+    pytest.param({"contact.self_contact": False}, "with debris:", id="debris-only"),
+])
+def test_scipy_with_contact_refused(overrides, named):
+    """``integrator.method = "scipy"`` runs only without contact: refused at validation,
+    naming what has contact and the methods that handle it."""
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("capture", {"integrator.method": "scipy", **overrides})
+    _check_message(info.value, "integrator.method = 'scipy'", "'dopri5'")
+    assert named in str(info.value)
+
+
+def test_scipy_without_contact_accepted():
+    s = load_scenario("deployment", {"integrator.method": "scipy", "contact.self_contact": False})
+    assert s.integrator.method == "scipy" and not s.debris

@@ -56,10 +56,10 @@ def test_implicit_friction_stops_a_slow_node_within_the_step():
 
 
 def test_time_step_rejected_for_adaptive_methods():
-    with pytest.raises(ScenarioError, match="integrator.time_step"):
-        load_scenario("capture", {"integrator.time_step": 1e-5})
-    with pytest.raises(ScenarioError, match="integrator.contact_resolution"):
-        load_scenario("capture", {**SEMI, "integrator.contact_resolution": 2.0})
+    with pytest.raises(ScenarioError, match="integrator.semi_implicit.time_step"):
+        load_scenario("capture", {"integrator.semi_implicit.time_step": 1e-5})
+    with pytest.raises(ScenarioError, match="integrator.semi_implicit.contact_resolution"):
+        load_scenario("capture", {**SEMI, "integrator.semi_implicit.contact_resolution": 2.0})
 
 
 def test_default_time_step_is_half_the_threads_bound():
@@ -135,7 +135,7 @@ def test_deployment_energy_balance_is_second_order(deployment, tmp_path):
     step's, O(h^2), not a bookkeeping gap."""
     e1 = deployment.summary["energy_balance_error"]
     half = runner.time_step(assemble(load_scenario("deployment", SEMI))) / 2
-    r = tethernet.run("deployment", overrides={**SEMI, "integrator.time_step": half},
+    r = tethernet.run("deployment", overrides={**SEMI, "integrator.semi_implicit.time_step": half},
                       out=tmp_path)
     e2 = r.summary["energy_balance_error"]
     assert e1 < 1.2e-2
@@ -201,7 +201,7 @@ def test_step_beyond_the_stability_bound_is_refused_before_work(tmp_path):
     worse, report garbage as complete: it is refused before any work, naming the bound."""
     bound = 2 * runner.time_step(assemble(load_scenario("deployment", SEMI)))
     with pytest.raises(ScenarioError, match="integrator.time_step = 0.001 s") as info:
-        tethernet.run("deployment", overrides={**SEMI, "integrator.time_step": 1e-3},
+        tethernet.run("deployment", overrides={**SEMI, "integrator.semi_implicit.time_step": 1e-3},
                       out=tmp_path)
     assert f"{bound:.4g} s" in str(info.value)
     assert not (tmp_path / "results.h5").exists()

@@ -84,7 +84,7 @@ def impact(model: str = "hunt_crossley", speed: float = 1.0, body: str = "inner-
         "output": {"interval": duration / samples},
     }
     if resolution is not None:
-        data["integrator"]["contact_resolution"] = resolution
+        data["integrator"]["semi_implicit"] = {"contact_resolution": resolution}
     if alpha_c is not None:
         pair = [mat, "aluminium"] if against == "plane" else [mat, mat]
         data["contact_pairs"] = [{"materials": pair, "alpha_c": alpha_c}]

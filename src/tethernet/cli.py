@@ -7,11 +7,22 @@ import json
 import logging
 import os
 import sys
+import warnings
 from pathlib import Path
 
-from .model.scenario import ScenarioError, builtin_names, builtin_path, load_scenario, \
-    parse_override
+from .model.scenario import ScenarioDeprecationWarning, ScenarioError, builtin_names, \
+    builtin_path, load_scenario, parse_override
 from .rundir import RunFolderError
+
+_python_formatwarning = warnings.formatwarning
+
+
+def _format_warning(message, category, filename, lineno, line=None) -> str:
+    """A scenario deprecation as one line, ``warning: ...``, as the errors are written; any
+    other warning as Python writes it."""
+    if issubclass(category, ScenarioDeprecationWarning):
+        return f"warning: {message}\n"
+    return _python_formatwarning(message, category, filename, lineno, line)
 
 
 def _progress_bar(total: float, enabled: bool):
@@ -305,6 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    warnings.formatwarning = _format_warning
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:

@@ -20,7 +20,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..model.scenario import ScenarioError, builtin_names, load_scenario
+from ..model.scenario import ScenarioError, builtin_names, load_scenario, migrate_key
 
 
 class CampaignError(ScenarioError):
@@ -386,6 +386,7 @@ def _parameters(raw: dict, path: str, where: str, fixed: dict,
                           "\"debris.0.center[0]\"")
     m = re.match(r"^(.*)\[(\d+)\]$", full_key)
     key, index = (m.group(1), int(m.group(2))) if m else (full_key, None)
+    key = migrate_key(key)  # integrator.rtol of earlier versions: integrator.dopri5.rtol
     pname = raw.get("name", full_key)
     label = raw.get("label", pname)
     for k, v in (("name", pname), ("label", label)):

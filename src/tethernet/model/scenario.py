@@ -13,10 +13,11 @@ import re
 import tomllib
 import types
 import typing
+import warnings
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 from .materials import BUILTIN_MATERIALS, BUILTIN_PAIRS, ContactPair, Material, pair_key
 from .outputs import SAMPLE_FIELDS
@@ -24,6 +25,14 @@ from .outputs import SAMPLE_FIELDS
 
 class ScenarioError(ValueError):
     """A scenario field is missing, unknown, of the wrong type or out of range."""
+
+
+class ScenarioDeprecationWarning(DeprecationWarning):
+    """A scenario key of an earlier version, still read: the message names its new form."""
+
+
+# shown (Python hides DeprecationWarning outside __main__), once per key and process
+warnings.filterwarnings("default", category=ScenarioDeprecationWarning)
 
 
 def _positive(v):
@@ -138,20 +147,54 @@ class ContactConfig:
     tunnelling: Literal["error", "warn"] = "error"
 
 
+class OptionTable(NamedTuple):
+    """A table of method options under ``[integrator]``: the methods it applies to, and what
+    the other methods do instead."""
+
+    methods: tuple[str, ...]
+    otherwise: str
+
+
+# [integrator.<name>]: dopri5-rkc is dopri5 plus the damping sub-flow, and scipy's RK45 is also
+# Dormand-Prince 5(4) (it reads rtol and atol; its error norm is always RMS, reference.py)
+OPTION_TABLES: dict[str, OptionTable] = {
+    "dopri5": OptionTable(("dopri5", "dopri5-rkc", "scipy"),
+                          "method 'semi-implicit' takes fixed steps without error control "
+                          "(set integrator.semi_implicit.time_step)"),
+    "semi_implicit": OptionTable(("semi-implicit",),
+                                 "the adaptive methods choose their own steps (bound them "
+                                 "with integrator.max_step)"),
+}
+
+
+def _option(table: str, default, check=None):
+    """A field of ``IntegratorConfig`` written under ``[integrator.<table>]``."""
+    return field(default=default, metadata={**(check or {}), "table": table})
+
+
 @dataclass(frozen=True)
 class IntegratorConfig:
-    """Time integration (SPEC 10)."""
+    """Time integration (SPEC 10).
+
+    The options of one method family sit in its own table (:data:`OPTION_TABLES`):
+    ``[integrator.dopri5]`` (``rtol``, ``atol``, ``norm``) for ``dopri5``, ``dopri5-rkc``
+    and ``scipy``; ``[integrator.semi_implicit]`` (``time_step``, ``contact_resolution``) for
+    ``semi-implicit``. An option of a table that does not apply to the chosen method is
+    refused unless it keeps its default. The object holds them all as flat attributes
+    (``integrator.rtol``); the flat keys of earlier versions (``integrator.rtol = 1e-7``) are
+    still read, with a :class:`ScenarioDeprecationWarning`.
+    """
 
     method: Literal["dopri5", "dopri5-rkc", "semi-implicit", "scipy"] = "dopri5"
-    # semi-implicit only: the fixed step (s); default 1 / omega_max, half the threads' stability
-    # bound (kernels/semi_implicit.py)
-    time_step: float | None = field(default=None, metadata=POSITIVE)
-    # semi-implicit only: h (omega + c / m) of the stiffest contact, < 2 for stability
-    contact_resolution: float = field(default=0.25, metadata=_check(
+    # the fixed step (s); default 1 / omega_max, half the threads' stability bound
+    # (kernels/semi_implicit.py)
+    time_step: float | None = _option("semi_implicit", None, POSITIVE)
+    # h (omega + c / m) of the stiffest contact, < 2 for stability
+    contact_resolution: float = _option("semi_implicit", 0.25, _check(
         lambda v: 0 < v < 2, "a number in (0, 2)"))
-    rtol: float = field(default=1e-6, metadata=POSITIVE)
-    atol: float = field(default=1e-6, metadata=POSITIVE)
-    norm: Literal["max", "rms"] = "max"
+    rtol: float = _option("dopri5", 1e-6, POSITIVE)
+    atol: float = _option("dopri5", 1e-6, POSITIVE)
+    norm: Literal["max", "rms"] = _option("dopri5", "max")
     # thread forces, the damping sub-flow's stages and velocity Verlet's passes on all cores
     # (numba threads) for nets of 8000 threads or more; off by default: on a machine whose
     # cores are busy with other work it runs ten times slower
@@ -163,6 +206,11 @@ class IntegratorConfig:
     max_step: float = field(default=math.inf, metadata={**POSITIVE, "infinite": True})  # s
     max_displacement_fraction: float = field(default=0.5, metadata=POSITIVE)
     min_step: float = field(default=1e-13, metadata=POSITIVE)  # s
+
+
+# option name -> its table under [integrator]
+_TABLE_OF_OPTION = {f.name: f.metadata["table"] for f in fields(IntegratorConfig)
+                 if "table" in f.metadata}
 
 
 @dataclass(frozen=True)
@@ -238,7 +286,18 @@ class Scenario:
         return table
 
     def to_dict(self) -> dict[str, Any]:
-        return _strip_none(asdict(self))
+        """Every field as a TOML-like dict, what :func:`from_dict` reads back; the method
+        options in their tables, only those that apply to ``integrator.method`` (the others
+        keep their defaults, :func:`validate`)."""
+        data = _strip_none(asdict(self))
+        integrator = data["integrator"]
+        for name, table in _TABLE_OF_OPTION.items():
+            if name not in integrator:  # time_step None
+                continue
+            value = integrator.pop(name)
+            if self.integrator.method in OPTION_TABLES[table].methods:
+                integrator.setdefault(table, {})[name] = value
+        return data
 
     def to_toml(self) -> str:
         return dumps_toml(self.to_dict())
@@ -324,24 +383,48 @@ def _convert(tp, value, path: str):
     raise TypeError(f"unsupported annotation {tp} at {path}")  # programming error
 
 
+def _field_path(path: str, f) -> str:
+    """The dotted key of field ``f`` of the table at ``path``, through its option table."""
+    return ".".join(p for p in (path, f.metadata.get("table"), f.name) if p)
+
+
 def _build(cls, data, path: str = ""):
+    """``cls`` from the table ``data`` at ``path``: every key known, every value converted and
+    checked. A field with a ``table`` in its metadata is read from that sub-table of ``data``
+    (``IntegratorConfig.rtol`` from ``[integrator.dopri5]``)."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{path or 'scenario'} = {data!r} is not allowed: expected a table")
     hints = typing.get_type_hints(cls)
     known = {f.name: f for f in fields(cls)}
-    for key in data:
-        if key not in known:
-            where = f"{path}.{key}" if path else key
+    tables: dict[str, list[str]] = {}
+    for f in known.values():
+        if "table" in f.metadata:
+            tables.setdefault(f.metadata["table"], []).append(f.name)
+    top = [name for name, f in known.items() if "table" not in f.metadata] + list(tables)
+    values = {}
+    for key, value in data.items():
+        where = f"{path}.{key}" if path else key
+        if key in tables:
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{where} = {value!r} is not allowed: expected a table")
+            for name in value:
+                if name not in tables[key]:
+                    raise ScenarioError(f"{where}.{name} is not a known field; allowed: "
+                                        + ", ".join(sorted(tables[key])))
+            values.update(value)
+        elif key in top:
+            values[key] = value
+        else:
             raise ScenarioError(f"{where} is not a known field; allowed: "
-                                + ", ".join(sorted(known)))
+                                + ", ".join(sorted(top)))
     kwargs = {}
     for name, f in known.items():
-        where = f"{path}.{name}" if path else name
-        if name not in data:
+        where = _field_path(path, f)
+        if name not in values:
             if f.default is MISSING and f.default_factory is MISSING:
                 raise ScenarioError(f"{where} is missing")
             continue
-        value = _convert(hints[name], data[name], where)
+        value = _convert(hints[name], values[name], where)
         if isinstance(value, float) and math.isinf(value) and not f.metadata.get("infinite"):
             raise ScenarioError(f"{where} = {value!r} is not allowed: expected a finite number")
         check = f.metadata.get("check")
@@ -360,8 +443,17 @@ def _vector(path: str, v, unit: bool = False):
         raise ScenarioError(f"{path} = {v!r} is not allowed: expected a non-zero vector")
 
 
+def _either(choices) -> str:
+    """``'a', 'b' or 'c'``."""
+    quoted = [repr(c) for c in choices]
+    if len(quoted) == 1:
+        return quoted[0]
+    return ", ".join(quoted[:-1]) + " or " + quoted[-1]
+
+
 def validate(s: Scenario) -> Scenario:
-    """Cross-field checks: vectors, materials, contact pairs, node numbers, windows."""
+    """Cross-field checks: vectors, materials, contact pairs, node numbers, the method's
+    options and contact, recorded datasets, windows."""
     for p in ("initial.center", "initial.corner_mass_velocity", "initial.velocity",
               "environment.gravity"):
         sec, name = p.split(".")
@@ -408,11 +500,23 @@ def validate(s: Scenario) -> Scenario:
         raise ScenarioError(f"integrator.max_step = {s.integrator.max_step!r} is not allowed: "
                             "expected a number >= integrator.min_step "
                             f"({s.integrator.min_step!r})")
-    if s.integrator.time_step is not None and s.integrator.method != "semi-implicit":
-        raise ScenarioError(f"integrator.time_step = {s.integrator.time_step} is not allowed "
-                            f"with integrator.method = {s.integrator.method!r}: a fixed step "
-                            "applies only to method 'semi-implicit' (the others choose their "
-                            "steps; bound them with integrator.max_step)")
+    method = s.integrator.method
+    for f in fields(IntegratorConfig):
+        table = OPTION_TABLES.get(f.metadata.get("table"))
+        value = getattr(s.integrator, f.name)
+        if table is not None and method not in table.methods and value != f.default:
+            raise ScenarioError(
+                f"{_field_path('integrator', f)} = {value!r} is not allowed with "
+                f"integrator.method = {method!r}: [integrator.{f.metadata['table']}] applies "
+                f"only to integrator.method = {_either(table.methods)}; {table.otherwise}")
+    if method == "scipy" and (s.debris or s.contact.self_contact):
+        given = (["debris"] if s.debris else []) + (
+            ["contact.self_contact = true"] if s.contact.self_contact else [])
+        raise ScenarioError(
+            "integrator.method = 'scipy' is not allowed with " + " and ".join(given)
+            + ": scipy's RK45 runs only without contact (no debris, contact.self_contact = "
+            "false; contact memory needs the compiled stepper); with contact use 'dopri5', "
+            "'dopri5-rkc' or 'semi-implicit'")
     for name in s.output.record:
         if name != "all" and name not in SAMPLE_FIELDS:
             raise ScenarioError(f"output.record: {name!r} is not a sample dataset; allowed: "
@@ -455,11 +559,48 @@ def _set_path(data: dict, key: str, value) -> None:
         node[last] = value
 
 
+def _deprecated_option(name: str) -> str:
+    """The key ``integrator.<table>.<name>`` of the flat option ``integrator.<name>`` of
+    earlier versions, with a :class:`ScenarioDeprecationWarning` saying so."""
+    new = f"integrator.{_TABLE_OF_OPTION[name]}.{name}"
+    warnings.warn(f"integrator.{name} is deprecated: write {new} ({name} under "
+                  f"[integrator.{_TABLE_OF_OPTION[name]}] in a scenario file)",
+                  ScenarioDeprecationWarning)
+    return new
+
+
+def migrate_key(key: str) -> str:
+    """``key`` in the current form: a flat method option ``integrator.rtol`` of earlier
+    versions becomes ``integrator.dopri5.rtol`` (with a :class:`ScenarioDeprecationWarning`);
+    any other key is returned as it is."""
+    section, _, name = key.partition(".")
+    if section == "integrator" and name in _TABLE_OF_OPTION:
+        return _deprecated_option(name)
+    return key
+
+
+def _migrate_options(data: dict) -> None:
+    """Move the flat method options of ``data["integrator"]`` (earlier versions) into their
+    tables, with a :class:`ScenarioDeprecationWarning` each; refuse one given both ways."""
+    integrator = data.get("integrator")
+    if not isinstance(integrator, dict):
+        return  # _build says what is wrong
+    for name in [k for k in integrator if k in _TABLE_OF_OPTION]:
+        new = _deprecated_option(name)
+        table = integrator.setdefault(_TABLE_OF_OPTION[name], {})
+        if not isinstance(table, dict):
+            return  # _build says what is wrong
+        if name in table:
+            raise ScenarioError(f"integrator.{name} and {new} are both given: keep {new}")
+        table[name] = integrator.pop(name)
+
+
 def from_dict(data: dict, overrides: dict[str, Any] | None = None) -> Scenario:
     """Build and validate a scenario from a TOML-like dictionary plus dotted overrides."""
     data = copy.deepcopy(data)
+    _migrate_options(data)
     for key, value in (overrides or {}).items():
-        _set_path(data, key, value)
+        _set_path(data, migrate_key(key), value)
     return validate(_build(Scenario, data))
 
 
