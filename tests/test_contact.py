@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import tethernet
-from tethernet import benches, runner
+from tethernet import calibration, runner
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
 
@@ -159,7 +159,7 @@ def test_sphere_sphere_bench_restitution(speed):
     alpha_c = 0.05, to 1e-3; approach speed = the bench's speed."""
     from scipy.optimize import brentq
 
-    r = benches.impact("hunt_crossley", speed, against="sphere")
+    r = calibration.impact("hunt_crossley", speed, against="sphere")
     v0 = r["v0_m_s"]
     assert v0 == pytest.approx(speed, rel=1e-4)
     a = 1.5 * 0.05 * v0  # HC: lambda v0 / kbar = 3/2 alpha_c v0
@@ -178,7 +178,7 @@ def test_sphere_sphere_oblique_impact_conserves_momentum(tmp_path):
     net = build_net(s0.net, s0.material_table())
     m = [net.node_mass[7], net.node_mass[36]]
     rad = [net.node_radius[7], net.node_radius[36]]
-    bodies = benches.point_bodies(m, rad, ["kevlar", "aluminium"], [True, False])
+    bodies = calibration.point_bodies(m, rad, ["kevlar", "aluminium"], [True, False])
     s = load_scenario({"name": "oblique", "duration": 0.06, "net": {"beta": 0.0},
                        "contact": {"friction": "none", "self_contact": True},
                        "output": {"interval": 1e-4}})
@@ -216,7 +216,7 @@ def test_sphere_sphere_oblique_impact_conserves_momentum(tmp_path):
 
 @pytest.fixture(scope="module")
 def drag_result():
-    return benches.drag("bristle", 0.05)
+    return calibration.drag("bristle", 0.05)
 
 
 def test_drag_breakaway_at_mu_s(drag_result):
@@ -245,7 +245,7 @@ def _pressed_node(press_n: float, lift_speed: float = 0.0):
     """The drag bench's node resting on the ground, pressed down by ``press_n`` (N) on top of
     its weight, started at its rest depth and moving up at ``lift_speed``; returns the
     compiled stepper's model, memory, work and stepper after ``start``."""
-    m, r, mat, is_net = benches._paper_body("inner-node")
+    m, r, mat, is_net = calibration._paper_body("inner-node")
     data = {
         "name": "pressed-node", "duration": 0.01, "net": {"beta": 0.0},
         "environment": {"gravity": [0.0, 0.0, -G]},
@@ -254,7 +254,7 @@ def _pressed_node(press_n: float, lift_speed: float = 0.0):
                     "material": "aluminium"}],
         "contact": {"normal": "hunt_crossley", "friction": "bristle", "self_contact": False},
     }
-    bodies = benches.point_bodies([m], [r], [mat], [is_net])
+    bodies = calibration.point_bodies([m], [r], [mat], [is_net])
     kbar = assemble(load_scenario(data), net=bodies,
                     state=(np.array([[0.0, 0.0, r]]), np.zeros((1, 3)))).system.slot_kbar[0, 0]
     depth = ((press_n + m * G) / kbar) ** (1.0 / 1.5)  # Hertz rest depth under the load
@@ -344,7 +344,8 @@ def test_fast_point_body_does_not_jump_through_thin_cylinder(tmp_path):
     from tethernet.model.net import build_net
 
     net = build_net(s0.net, s0.material_table())
-    bodies = benches.point_bodies([net.node_mass[7]], [net.node_radius[7]], ["kevlar"], [True])
+    bodies = calibration.point_bodies([net.node_mass[7]], [net.node_radius[7]], ["kevlar"],
+                                      [True])
     s = load_scenario({"name": "thin", "duration": 0.01, "net": {"beta": 0.0},
                        "contact": {"friction": "none", "self_contact": False,
                                    "tunnelling": "warn"},

@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from tethernet import benches
+from tethernet import calibration
 from tethernet.kernels import laws
 
 HERTZ_MODELS = ["hunt_crossley", "herbert_mcwhannel", "lee_wang", "lankarani_nikravesh",
@@ -136,7 +136,7 @@ def test_impact_bench_matches_analytic_restitution(model, speed, alpha_c):
     """SPEC 7 through the whole simulator (stepper, onset location, contact memory, event
     log): a node hitting the aluminium plane separates at e times its approach speed, e from
     the 1-DOF restitution law with this model's lambda, to 1e-3."""
-    r = benches.impact(model, speed, alpha_c=alpha_c)
+    r = calibration.impact(model, speed, alpha_c=alpha_c)
     alpha = 0.05 if alpha_c is None else alpha_c   # Al-Kevlar, Table 6
     v0 = r["v0_m_s"]
     assert v0 == pytest.approx(speed, rel=1e-4)
@@ -151,7 +151,7 @@ def test_linear_model_restitution(speed):
     jumps at onset and is not clamped)."""
     xi = 0.106
     expected = math.exp(-math.pi * xi / math.sqrt(1 - xi * xi))
-    r = benches.impact("linear", speed)
+    r = calibration.impact("linear", speed)
     assert r["restitution"] == pytest.approx(expected, rel=2e-2)
 
 
@@ -171,7 +171,7 @@ def test_elastic_impact_matches_hertz_theory():
     m, radius = net.node_mass[7], net.node_radius[7]
     kbar = 4 / 3 * math.sqrt(radius) * effective_young_modulus(mats["kevlar"],
                                                               mats["aluminium"]) * 0.1
-    r = benches.impact("hunt_crossley", 1.5, alpha_c=0.0)
+    r = calibration.impact("hunt_crossley", 1.5, alpha_c=0.0)
     v = r["v0_m_s"]
     dmax = (5 * m * v * v / (4 * kbar)) ** 0.4
     duration = 2 * dmax / v * math.sqrt(math.pi) * gamma(1.4) / gamma(0.9)
@@ -288,8 +288,8 @@ def test_undamped_bristle_does_not_grow_beyond_smax():
 
     BUG (reported): laws.bristle_force sticks when |F| <= mu F_n, so at the reset
     deflection it returns s_dot = v_t, the next stage slips, the next reset sticks again: a
-    stick-slip transition every step (``benches.drag("bristle_undamped")`` does not finish in
-    10 minutes; steps grow to ~1e7 per simulated second right after breakaway)."""
+    stick-slip transition every step (``calibration.drag("bristle_undamped")`` does not finish
+    in 10 minutes; steps grow to ~1e7 per simulated second right after breakaway)."""
     rng = np.random.default_rng(7)
     k = 1.05e8
     bad = 0

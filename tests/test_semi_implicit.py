@@ -11,7 +11,7 @@ import pytest
 from scipy.optimize import brentq
 
 import tethernet
-from tethernet import benches, runner
+from tethernet import calibration, runner
 from tethernet.kernels.semi_implicit import contact_friction
 from tethernet.model.scenario import ScenarioError, load_scenario
 from tethernet.model.system import assemble
@@ -152,8 +152,8 @@ def test_single_impact_restitution(speed, against):
     onset_tolerance)."""
     errors = []
     for resolution in (0.25, 0.1):
-        r = benches.impact("hunt_crossley", speed, against=against, method="semi-implicit",
-                           samples=4, resolution=resolution)
+        r = calibration.impact("hunt_crossley", speed, against=against,
+                               method="semi-implicit", samples=4, resolution=resolution)
         assert r["v0_m_s"] == pytest.approx(speed, rel=1e-3)
         a = 1.5 * 0.05 * r["v0_m_s"]
         e = brentq(lambda e: math.log((1 + a) / (1 - e * a)) - (1 + e) * a, 0.0, 1.0,
@@ -167,7 +167,7 @@ def test_single_impact_restitution(speed, against):
 def test_drag_coulomb_and_breakaway():
     """The friction bench: the implicit friction holds the node until the pull reaches
     mu_s F_n (to 1 %), then slides it at |F_t| = mu_k F_n, never beyond Coulomb's bound."""
-    d = benches.drag("bristle", 0.05, method="semi-implicit")
+    d = calibration.drag("bristle", 0.05, method="semi-implicit")
     assert d["breakaway_force_N"] == pytest.approx(d["mu_s_Fn"], rel=1e-2)
     assert d["sliding_force_N"] == pytest.approx(d["mu_k_Fn"], rel=1e-5)
     assert 0.99 < d["max_friction_ratio"] <= 1 + 1e-9

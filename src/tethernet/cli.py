@@ -186,7 +186,7 @@ def cmd_plot(args) -> int:
 
 
 def cmd_impact(args) -> int:
-    from .benches import impact
+    from .calibration import impact
 
     res = impact(args.model, args.speed, args.body, args.against, alpha_c=args.alpha_c)
     print(json.dumps(res, indent=2) if args.json else
@@ -195,7 +195,7 @@ def cmd_impact(args) -> int:
 
 
 def cmd_drag(args) -> int:
-    from .benches import drag
+    from .calibration import drag
 
     res = drag(args.friction, args.rate)
     print(json.dumps(res, indent=2) if args.json else

@@ -7,6 +7,7 @@
 
 Both build a model of free point bodies (no threads) and run it with the same stepper, contact
 memory and event log as a net, so they test the simulator, not a separate implementation.
+(The performance benchmarks are ``benchmarks/``, outside the package.)
 """
 
 from __future__ import annotations
