@@ -691,9 +691,9 @@ def dumps_toml(data: dict, prefix: str = "") -> str:
     for k, v in tables:
         name = f"{prefix}{k}"
         if isinstance(v, dict):
-            body = dumps_toml(v, prefix=f"{name}.")
+            body = dumps_toml(v, prefix=f"{name}.").rstrip()
             out += f"\n\n[{name}]\n{body}"
         else:
             for item in v:
-                out += f"\n\n[[{name}]]\n{dumps_toml(item, prefix=f'{name}.')}"
+                out += f"\n\n[[{name}]]\n{dumps_toml(item, prefix=f'{name}.').rstrip()}"
     return out.strip() + "\n"
