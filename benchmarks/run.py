@@ -113,9 +113,9 @@ def run_scatter(name: str, count: int) -> dict:
     scenario, overrides, _ = CASES[name]
     model = assemble(load_scenario(scenario, overrides))
     if model.scenario.integrator.method == "semi-implicit":
-        key, value = "integrator.time_step", time_step(model)
+        key, value = "integrator.semi_implicit.time_step", time_step(model)
     else:
-        key, value = "integrator.atol", model.scenario.integrator.atol
+        key, value = "integrator.dopri5.atol", model.scenario.integrator.atol
     runs = []
     for f in [1.0] + perturbation_factors(count):
         with tempfile.TemporaryDirectory(prefix=f"tethernet-bench-{name}-") as tmp:

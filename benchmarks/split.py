@@ -40,16 +40,16 @@ from tethernet.drivers.compiled import compile_kernels
 RUNS = {"dopri5": {"integrator.method": "dopri5"},
         "dopri5-rkc": {"integrator.method": "dopri5-rkc"},
         "semi-implicit": {"integrator.method": "semi-implicit"},
-        "semi-impl h/4": {"integrator.method": "semi-implicit", "integrator.time_step": "quarter"},
-        "dopri5 1e-7": {"integrator.method": "dopri5", "integrator.rtol": 1e-7,
-                        "integrator.atol": 1e-7}}
+        "semi-impl h/4": {"integrator.method": "semi-implicit", "integrator.semi_implicit.time_step": "quarter"},
+        "dopri5 1e-7": {"integrator.method": "dopri5", "integrator.dopri5.rtol": 1e-7,
+                        "integrator.dopri5.atol": 1e-7}}
 
 
 def run_method(scenario: str, label: str, duration: float | None) -> dict:
     overrides = {**RUNS[label], "output.record": ["node_position", "thread_tension", "energy"]}
-    if overrides.get("integrator.time_step") == "quarter":
+    if overrides.get("integrator.semi_implicit.time_step") == "quarter":
         model = assemble(load_scenario(scenario, {"integrator.method": "semi-implicit"}))
-        overrides["integrator.time_step"] = time_step(model) / 4
+        overrides["integrator.semi_implicit.time_step"] = time_step(model) / 4
     if duration is not None:
         overrides["duration"] = duration
     with tempfile.TemporaryDirectory(prefix="tethernet-split-") as tmp:

@@ -11,7 +11,7 @@ import pytest
 from scipy.optimize import brentq
 
 import tethernet
-from tethernet import benches
+from tethernet import calibration
 from tethernet.drivers.buffers import time_step
 from tethernet.kernels.steppers.verlet import contact_friction
 from tethernet.model.scenario import ScenarioError, load_scenario
@@ -57,10 +57,10 @@ def test_implicit_friction_stops_a_slow_node_within_the_step():
 
 
 def test_time_step_rejected_for_adaptive_methods():
-    with pytest.raises(ScenarioError, match="integrator.time_step"):
-        load_scenario("capture", {"integrator.time_step": 1e-5})
-    with pytest.raises(ScenarioError, match="integrator.contact_resolution"):
-        load_scenario("capture", {**SEMI, "integrator.contact_resolution": 2.0})
+    with pytest.raises(ScenarioError, match="integrator.semi_implicit.time_step"):
+        load_scenario("capture", {"integrator.semi_implicit.time_step": 1e-5})
+    with pytest.raises(ScenarioError, match="integrator.semi_implicit.contact_resolution"):
+        load_scenario("capture", {**SEMI, "integrator.semi_implicit.contact_resolution": 2.0})
 
 
 def test_default_time_step_is_half_the_threads_bound():
@@ -136,7 +136,8 @@ def test_deployment_energy_balance_is_second_order(deployment, tmp_path):
     step's, O(h^2), not a bookkeeping gap."""
     e1 = deployment.summary["energy_balance_error"]
     half = time_step(assemble(load_scenario("deployment", SEMI))) / 2
-    r = tethernet.run("deployment", overrides={**SEMI, "integrator.time_step": half},
+    r = tethernet.run("deployment",
+                      overrides={**SEMI, "integrator.semi_implicit.time_step": half},
                       out=tmp_path)
     e2 = r.summary["energy_balance_error"]
     assert e1 < 1.2e-2
@@ -153,8 +154,8 @@ def test_single_impact_restitution(speed, against):
     onset_tolerance)."""
     errors = []
     for resolution in (0.25, 0.1):
-        r = benches.impact("hunt_crossley", speed, against=against, method="semi-implicit",
-                           samples=4, resolution=resolution)
+        r = calibration.impact("hunt_crossley", speed, against=against,
+                               method="semi-implicit", samples=4, resolution=resolution)
         assert r["v0_m_s"] == pytest.approx(speed, rel=1e-3)
         a = 1.5 * 0.05 * r["v0_m_s"]
         e = brentq(lambda e: math.log((1 + a) / (1 - e * a)) - (1 + e) * a, 0.0, 1.0,
@@ -168,7 +169,7 @@ def test_single_impact_restitution(speed, against):
 def test_drag_coulomb_and_breakaway():
     """The friction bench: the implicit friction holds the node until the pull reaches
     mu_s F_n (to 1 %), then slides it at |F_t| = mu_k F_n, never beyond Coulomb's bound."""
-    d = benches.drag("bristle", 0.05, method="semi-implicit")
+    d = calibration.drag("bristle", 0.05, method="semi-implicit")
     assert d["breakaway_force_N"] == pytest.approx(d["mu_s_Fn"], rel=1e-2)
     assert d["sliding_force_N"] == pytest.approx(d["mu_k_Fn"], rel=1e-5)
     assert 0.99 < d["max_friction_ratio"] <= 1 + 1e-9
@@ -201,8 +202,8 @@ def test_step_beyond_the_stability_bound_is_refused_before_work(tmp_path):
     """A step far beyond the threads' stability bound (h omega_max = 14) would diverge or,
     worse, report garbage as complete: it is refused before any work, naming the bound."""
     bound = 2 * time_step(assemble(load_scenario("deployment", SEMI)))
-    with pytest.raises(ScenarioError, match="integrator.time_step = 0.001 s") as info:
-        tethernet.run("deployment", overrides={**SEMI, "integrator.time_step": 1e-3},
+    with pytest.raises(ScenarioError, match="integrator.semi_implicit.time_step = 0.001 s") as info:
+        tethernet.run("deployment", overrides={**SEMI, "integrator.semi_implicit.time_step": 1e-3},
                       out=tmp_path)
     assert f"{bound:.4g} s" in str(info.value)
     assert not (tmp_path / "results.h5").exists()

@@ -56,7 +56,7 @@ def _rerun(name: str, label: str, integrator: dict[str, Any]) -> Config:
     changed."""
     reference = _model("hunt_crossley", "bristle", label).overrides
     return Config(name, label, {**reference,
-                                **{f"integrator.{k}": v for k, v in integrator.items()}})
+                                **{f"integrator.dopri5.{k}": v for k, v in integrator.items()}})
 
 
 # the reference configuration again, changing only how it is integrated
@@ -69,7 +69,7 @@ SENSITIVITY: tuple[Config, ...] = (
     _rerun("hc-atol1.01", "HC, friction, atol 1.01e-6", {"atol": 1.01e-6}),
 )
 # the reruns that differ from the reference only in atol (cost scatter, report section 5)
-NUDGED = tuple(c.name for c in SENSITIVITY if "integrator.atol" in c.overrides)
+NUDGED = tuple(c.name for c in SENSITIVITY if "integrator.dopri5.atol" in c.overrides)
 
 COLUMNS = ("config", "label", "wall_time_s", "steps_accepted", "steps_rejected",
            "rhs_evaluations", "first_contact_s", "closure_s", "reopen_s",

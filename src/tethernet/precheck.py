@@ -98,13 +98,13 @@ def check_resources(s: Scenario, out: Path) -> None:
 
 
 def check_time_step(s: Scenario, net) -> None:
-    """Refuse a semi-implicit ``integrator.time_step`` beyond the threads' stability bound
+    """Refuse a semi-implicit ``integrator.semi_implicit.time_step`` beyond the threads' stability bound
     ``2 / omega_max`` (the results would be garbage, not a failure)."""
     if s.integrator.method != "semi-implicit" or s.integrator.time_step is None:
         return
     omega = highest_natural_frequency_bound(net)
     if omega > 0.0 and s.integrator.time_step > 2.0 / omega:
-        raise ScenarioError(f"integrator.time_step = {s.integrator.time_step:g} s is beyond "
-                            f"the semi-implicit stability bound 2 / omega_max = "
+        raise ScenarioError(f"integrator.semi_implicit.time_step = {s.integrator.time_step:g} s "
+                            f"is beyond the semi-implicit stability bound 2 / omega_max = "
                             f"{2.0 / omega:.4g} s of the threads: use at most that, or leave "
                             f"it unset for 1 / omega_max = {1.0 / omega:.4g} s")

@@ -43,7 +43,7 @@ def new_memory_and_work(model: Model, log_capacity: int | None = None):
 
 
 def time_step(model: Model) -> float:
-    """The semi-implicit method's fixed step (s): ``integrator.time_step``, or ``1 /
+    """The semi-implicit method's fixed step (s): ``integrator.semi_implicit.time_step``, or ``1 /
     omega_max``, half the symplectic Euler bound ``2 / omega_max`` of the undamped threads (inf
     without threads: the contacts and the stop times alone set the steps); 0 for the adaptive
     methods."""

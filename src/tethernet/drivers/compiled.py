@@ -22,9 +22,9 @@ from ..model.scenario import load_scenario
 from ..model.system import Model, assemble
 from ..results import Results, ResultsWriter
 from .buffers import (grow_log, model_switches, new_memory_and_work, new_samples, new_stepper,
-                      sample_rows, switches)
+                      new_writer, sample_rows, switches)
 from .output import (RunInterrupted, close_run, failure_message, final_attrs, flush_samples,
-                     marked_failed_if_interrupted, new_writer, open_contacts)
+                     marked_failed_if_interrupted, open_contacts)
 
 log = logging.getLogger(__name__)
 

@@ -79,7 +79,7 @@ def failure_message(status: int, fail: np.ndarray, model: Model) -> str:
         message = f"state became NaN/inf at t = {t:.9g} s (first at {where})"
         if model.scenario.integrator.method == "semi-implicit":
             message += (f"; the fixed step ({value:.3g} s) may be beyond the stability bound:"
-                        " lower integrator.time_step or integrator.contact_resolution")
+                        " lower integrator.semi_implicit.time_step or contact_resolution")
         return message
     if status == layout.TUNNELLING:
         other = f" against node {int(other_i) + 1}" if other_i >= 0 else " into the debris"

@@ -7,7 +7,7 @@ per-component absolute tolerances ``model.atol``, and writes the same results fi
 
 Differences from ``dopri5`` (documented, not silent):
 
-* **Norm.** scipy always uses the RMS norm of the scaled error; ``integrator.norm`` (``max``
+* **Norm.** scipy always uses the RMS norm of the scaled error; ``integrator.dopri5.norm`` (``max``
   by default, as in ``ode45``) is ignored, so at the same tolerances scipy takes fewer,
   larger steps.
 * **Samples** are read from scipy's dense output (the step's interpolant) instead of landing a
@@ -61,7 +61,7 @@ def run_scipy(model: Model, path: str | Path, progress=None, raise_on_failure: b
     path = Path(path)
     writer = new_writer(model, path)
     writer.set_attrs(compile_time_s=0.0, integrator_note=(
-        "scipy.integrate.RK45 with scipy's RMS error norm (integrator.norm ignored); samples "
+        "scipy.integrate.RK45 with scipy's RMS error norm (integrator.dopri5.norm ignored); samples "
         "from dense output"))
 
     _, split, parallel = model_switches(model)

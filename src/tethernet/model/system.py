@@ -72,7 +72,7 @@ def assemble(s: Scenario, net: Net | None = None,
     """Build the kernel arrays of a run from its scenario (docs/model.md §2-9).
 
     ``net`` and ``state`` (positions, velocities (N, 3)) replace the scenario's square net and
-    initial state, for bodies that are not a square net (the calibration benches).
+    initial state, for bodies that are not a square net (the calibration benches, ``tethernet.calibration``).
     """
     materials = s.material_table()
     pairs = s.pair_table()

@@ -13,7 +13,7 @@ point (net nodes 1..Ns^2, then the corner masses, in the paper's numbering: poin
 node ``k + 1``) and every thread as a line cell (cell ``p`` is thread ``p + 1``):
 
 * point data: ``velocity`` (m/s), ``contact_force`` (N; components normal, t1, t2 in the
-  contact frame of ``tethernet.results.SAMPLE_FIELDS``, not X, Y, Z), ``contact_normal_force``
+  contact frame of ``tethernet.model.outputs.SAMPLE_FIELDS``, not X, Y, Z), ``contact_normal_force``
   (N), ``node_thread_force`` (N), ``mass`` (kg), ``radius`` (m), ``node`` (1-based number),
   ``corner_mass`` (1 for corner masses);
 * cell data: ``tension`` (N), ``thread`` (1-based number).
@@ -40,8 +40,8 @@ from xml.sax.saxutils import quoteattr
 import h5py
 import numpy as np
 
+from ..model.outputs import CONTACT_EVENT_DOC as EVENT_DOC, SAMPLE_FIELDS
 from ..plots.common import nodes_per_side
-from ..results import EVENT_DOC, SAMPLE_FIELDS
 from ._common import BLOCK_ROWS, debris_extent, debris_mesh, sample_times
 
 #: units of the net arrays (kept in the file's /net attributes; these are the fallbacks)

@@ -7,6 +7,7 @@
 
 Both build a model of free point bodies (no threads) and run it with the same stepper, contact
 memory and event log as a net, so they test the simulator, not a separate implementation.
+(The performance benchmarks are ``benchmarks/``, outside the package.)
 """
 
 from __future__ import annotations
@@ -84,7 +85,7 @@ def impact(model: str = "hunt_crossley", speed: float = 1.0, body: str = "inner-
         "output": {"interval": duration / samples},
     }
     if resolution is not None:
-        data["integrator"]["contact_resolution"] = resolution
+        data["integrator"]["semi_implicit"] = {"contact_resolution": resolution}
     if alpha_c is not None:
         pair = [mat, "aluminium"] if against == "plane" else [mat, mat]
         data["contact_pairs"] = [{"materials": pair, "alpha_c": alpha_c}]
