@@ -186,8 +186,9 @@ def print_table(rows: list[dict]) -> None:
 
 
 def git_state() -> dict:
-    """The commit benchmarked: ``git rev-parse --short HEAD``, and whether the work tree
-    differs from it (``git status --porcelain`` not empty)."""
+    """The commit benchmarked: ``git rev-parse --short HEAD``, and whether the tracked files
+    differ from it (``git status --porcelain --untracked-files=no`` not empty, as ``git
+    describe --dirty``)."""
     root = Path(__file__).resolve().parent.parent
 
     def git(*args: str) -> str | None:
@@ -199,7 +200,7 @@ def git_state() -> dict:
         return out.stdout.strip() if out.returncode == 0 else None
 
     commit = git("rev-parse", "--short", "HEAD")
-    status = git("status", "--porcelain")
+    status = git("status", "--porcelain", "--untracked-files=no")
     return {"commit": commit, "dirty": None if status is None else bool(status)}
 
 
@@ -219,7 +220,7 @@ def write_doc(path: str, meta: dict, rows: list[dict], scatter: list[dict]) -> N
     """docs/performance.md: the run's date, machine, commit and command, and one row per
     case with the spread of its wall time over the repeats."""
     m, g = meta["machine"], meta["git"]
-    dirty = {True: " (work tree dirty: uncommitted changes were measured)",
+    dirty = {True: " (work tree dirty: uncommitted changes to tracked files were measured)",
              False: " (work tree clean)", None: ""}[g["dirty"]]
     ran = [r["case"] for r in rows]
     lines = ["# Performance", "",
