@@ -326,6 +326,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.argv[1:] if argv is None else argv)])])
     date_utc = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     load_before = f"{os.getloadavg()[0]:.2f}"
+    git = git_state()  # the tree as it is measured, before the cases run
     m = machine()
     print(f"machine: {m['cpu']}, {m['cores']} cores (numba threads {m['numba_threads']})")
     print(f"python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, numba {m['numba']}, "
@@ -346,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.perturb else []
     if scatter:
         print_scatter(scatter)
-    meta = {"date_utc": date_utc, "command": command, "git": git_state(),
+    meta = {"date_utc": date_utc, "command": command, "git": git,
             "load_before": load_before, "load_after": f"{os.getloadavg()[0]:.2f}"}
     if args.json:
         Path(args.json).write_text(json.dumps({"machine": m, "compile_time_s": compile_s,
