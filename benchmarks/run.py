@@ -24,6 +24,7 @@ import shlex
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -232,6 +233,11 @@ def write_doc(path: str, meta: dict, rows: list[dict], scatter: list[dict]) -> N
                   f"({', '.join(ran)}); not run: {', '.join(left)}. Rerun "
                   "`python benchmarks/run.py --repeat 3 --doc docs/performance.md` for all.",
                   ""]
+    load = max(float(meta["load_before"]), float(meta["load_after"]))
+    if m["cores"] and load > 0.75 * m["cores"]:
+        lines += [f"**Busy machine**: the load average reached {load:.2f} on {m['cores']} cores "
+                  "during the run, so the wall times are those of a loaded machine (the counts "
+                  "are not affected).", ""]
     lines += [
         "| | |", "|---|---|",
         f"| date (UTC) | {meta['date_utc']} |",
@@ -300,8 +306,16 @@ def write_doc(path: str, meta: dict, rows: list[dict], scatter: list[dict]) -> N
               "(`benchmarks/baseline.py`) is the threads of SPEC Eq. 3 as a vectorised numpy "
               "right-hand side under `scipy.integrate.solve_ivp` (RK45, `rtol = atol = 1e-6`), "
               "and exists only for the deployment, which has no contact. The cases are "
-              "described in benchmarks/README.md.", ""]
-    Path(path).write_text("\n".join(lines))
+              "described in benchmarks/README.md.", "",
+              "Measurements this script does not make (large nets, net-size scaling, the "
+              "integrators' accuracy) are in docs/integrators.md, each with its date, commit "
+              "and command.", ""]
+    out = []
+    for line in lines:  # wrap the prose, not the tables and lists
+        plain = line and not line.startswith(("|", "*", "#", "-")) or line.startswith("**")
+        out += textwrap.wrap(line, 96, break_on_hyphens=False, break_long_words=False) \
+            if plain and len(line) > 96 else [line]
+    Path(path).write_text("\n".join(out))
 
 
 def main(argv: list[str] | None = None) -> int:
