@@ -98,7 +98,7 @@ def check_resources(s: Scenario, out: Path) -> None:
 
 
 def check_time_step(s: Scenario, net) -> None:
-    """Refuse a semi-implicit ``integrator.semi_implicit.time_step`` beyond the threads' stability bound
+    """Refuse an ``integrator.semi_implicit.time_step`` beyond the threads' stability bound
     ``2 / omega_max`` (the results would be garbage, not a failure)."""
     if s.integrator.method != "semi-implicit" or s.integrator.time_step is None:
         return
