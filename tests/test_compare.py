@@ -14,6 +14,8 @@ import pytest
 from tethernet import compare as cmp
 from tethernet import report
 from tethernet.plots.comparison import comparison_figures
+from tethernet.report import claims, measure
+from tethernet.results import load
 
 pytestmark = pytest.mark.slow  # the model comparison's whole runs
 
@@ -119,6 +121,24 @@ def test_rerun_resumes(study):
     assert len(result["rows"]) == len(CONFIGS)
 
 
+# the claims of SPEC 13 that a capture to 1.9 s settles, and that the model reproduces
+SHORT_STUDY_CLAIMS = ("capture.first_contact", "capture.node15_duration",
+                      "capture.contacts_first_impact")
+
+
+@pytest.mark.parametrize("claim_id", SHORT_STUDY_CLAIMS)
+def test_short_study_reproduces_the_paper(study, claim_id):
+    """The validation report's claims and tolerances (tethernet.report.claims), on the
+    short study (Hunt-Crossley without friction standing in for HC with friction)."""
+    out, result, _ = study
+    claim = claims.BY_ID[claim_id]
+    inp = measure.Inputs(rows={r["config"]: r for r in result["rows"]},
+                         runs={c.name: load(out / c.name / "results.h5") for c in CONFIGS})
+    measured = measure.measure_claim(claim, inp)
+    got = {c.name: measured.get(c.name) for c in claim.checks}
+    assert claims.outcome(claim, measured) == claims.REPRODUCED, got
+
+
 def test_event_spread():
     rows = [{"first_contact_s": 1.0, "closure_s": 4.8, "reopen_s": None},
             {"first_contact_s": 1.0, "closure_s": 4.9, "reopen_s": 6.1}]
@@ -147,10 +167,11 @@ def test_report_on_the_short_study(study, tmp_path):
     assert path == docs / "validation.md"
     text = path.read_text()
     assert "Shortened study" in text
-    for needle in ("| quantity | paper | ours | difference |", "0.36 s", "1200 N", "25 %",
-                   "11 min", "24-26 min", "55 min", "Ground impact", "Friction check",
-                   "os.cpu_count()"):
+    for needle in ("| quantity | paper | ours | difference |", "Ground impact",
+                   "Friction check", "os.cpu_count()"):
         assert needle in text, needle
+    for claim in claims.CLAIMS:  # a line for every claim, with the paper's value
+        assert f"| {claim.quantity} | {claim.paper} |" in text, claim.id
     # every figure the report links is in docs/figures
     for name in ("fig07.png", "fig10a.png", "fig12.png"):
         assert f"figures/{name}" in text

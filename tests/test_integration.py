@@ -12,6 +12,7 @@ from tethernet import runner
 from tethernet.model.net import Net
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
+from tethernet.report import claims, measure
 
 
 def total_momentum(r):
@@ -23,15 +24,6 @@ def angular_momentum_about_com(r):
     pos, vel = r.node_position, r.node_velocity
     com = np.einsum("n,snk->sk", m, pos) / m.sum()
     return np.einsum("n,snk->sk", m, np.cross(pos - com[:, None, :], vel))
-
-
-def first_peak_time(t, series, fraction=0.2):
-    """Time of the first local maximum of ``series`` after it first exceeds ``fraction`` of
-    its overall maximum."""
-    k = int(np.argmax(series > fraction * series.max()))
-    while k + 1 < len(series) and series[k + 1] >= series[k]:
-        k += 1
-    return t[k]
 
 
 # -- free flight ----------------------------------------------------------------------------
@@ -138,20 +130,28 @@ def test_deployment_symmetry(deployment_run, symmetry):
                                    atol=1e-6)
 
 
-def test_deployment_tension_peaks(deployment_run):
-    """SPEC 13: the first tension peak on nodes 37 and 1 is at 0.36 s; tension then
-    propagates inward, reaching node 8 and then node 15 (first peaks later, in that order)."""
+@pytest.fixture(scope="module")
+def deployment_measured(deployment_run):
+    """The validation report's measurement of the deployment (tethernet.report.measure)."""
+    return measure.deployment(measure.Inputs(deployment=deployment_run))
+
+
+@pytest.mark.parametrize("claim", [c for c in claims.CLAIMS
+                                   if c.section == "deployment" and not c.no_verdict],
+                         ids=lambda c: c.id)
+def test_deployment_reproduces_the_paper(deployment_measured, claim):
+    """SPEC 13, with the validation report's claims and tolerances (tethernet.report.claims):
+    the first tension peak on nodes 37 and 1 at 0.36 s, a second peak on node 1, tension then
+    reaching node 8 and then node 15, the symmetric groups staying symmetric."""
+    got = {c.name: deployment_measured[c.name] for c in claim.checks}
+    assert claims.outcome(claim, deployment_measured) == claims.REPRODUCED, got
+
+
+def test_thread_force_peak_holds_the_maximum(deployment_run):
+    """node_thread_force_peak is the maximum since the previous sample: never below the
+    sample."""
     r = deployment_run
-    t = r.time
     peak = r.node_thread_force_peak
-    t37 = first_peak_time(t, peak[:, 36])
-    t1 = first_peak_time(t, peak[:, 0])
-    t8 = first_peak_time(t, peak[:, 7])
-    t15 = first_peak_time(t, peak[:, 14])
-    assert t37 == pytest.approx(0.36, abs=0.005)
-    assert t1 == pytest.approx(0.36, abs=0.005)
-    assert t1 < t8 < t15, (t1, t8, t15)
-    # node_thread_force_peak is the maximum since the previous sample: never below the sample
     assert np.all(peak >= r.node_thread_force - 1e-9 * r.node_thread_force.max())
 
 
