@@ -712,7 +712,7 @@ def checks(m, quick: bool) -> list[str]:
            + (f"{g['untouched']} nodes did not touch the ground." if g["untouched"] else
               "Every node touched the ground.") + "\n",
            "### Single impact bench (SPEC 7)\n",
-           "`tethernet.benches.impact(model, 4.0)`: an inner node (9.048e-3 kg) hits the "
+           "`tethernet.calibration.impact(model, 4.0)`: an inner node (9.048e-3 kg) hits the "
            f"aluminium plane at 4 m/s, alpha_c = {b['alpha_c']:g} s/m, no friction. "
            "Expected restitution: the root of ln((1 + a)/(1 - e a)) = (1 + e) a with "
            "a = lambda v0 / kbar for the Hertz-type models; exp(-xi pi / sqrt(1 - xi^2)) with "
@@ -733,7 +733,7 @@ def checks(m, quick: bool) -> list[str]:
                f"inner node's Hertz impact peaks at {hcb['peak_force_N']:.0f} N (Hunt-Crossley) "
                f"in {1e3 * hcb['duration_s']:.3f} ms.\n")
     d = b["drag"]
-    out += ["### Friction check (SPEC 11, `tethernet.benches.drag()`)\n",
+    out += ["### Friction check (SPEC 11, `tethernet.calibration.drag()`)\n",
             table(["quantity", "expected", "ours", "ratio"],
                   [["breakaway pull", f"mu_s F_n = {d['mu_s_Fn']:.6g} N",
                     f"{d['breakaway_force_N']:.6g} N",

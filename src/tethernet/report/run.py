@@ -100,7 +100,7 @@ def run_ground(out: Path, quick: bool):
 def run_benches() -> dict[str, Any]:
     """The impact bench of every normal model at 4 m/s, with its analytic restitution, and
     the drag bench."""
-    from ..benches import drag, impact
+    from ..calibration import drag, impact
     from ..model.scenario import load_scenario
 
     s = load_scenario("capture")
@@ -123,7 +123,7 @@ def parameter_study(node15_v0: float, study: Path, stream) -> dict[str, Any]:
     first-impact peak in short captures vs ``contact.net_stiffness_factor``, the impact
     bench vs ``alpha_c``, and the number of contacts near 1.95 s in the paper's ``faces``
     contact geometry."""
-    from ..benches import impact
+    from ..calibration import impact
     from ..runner import run
 
     res: dict[str, Any] = {"factor": [], "alpha": [], "faces": None}
