@@ -1,4 +1,5 @@
-"""A straightforward baseline: the thread model of SPEC Eq. 3 in vectorised numpy, under
+"""A straightforward baseline: the thread model of docs/model.md §4 (Eq. 3) in vectorised numpy,
+under
 ``scipy.integrate.solve_ivp`` (RK45, ``rtol = atol = 1e-6``, scipy's RMS norm).
 
 Tension-only spring-dashpot threads and nothing else: no contact, no gravity, no applied

@@ -4,13 +4,13 @@
                              [--doc FILE]
 
 Prints the machine, the kernel compile time (measured once, apart), then one row per case:
-stepper wall time (best of ``--repeat``; every repeat's is kept), simulated time, accepted / rejected steps,
-right-hand-side evaluations, contacts, the speed-up over the baseline run in the same process
-(where a case has one) and, for the capture cases, the first contact, closure and re-opening
-times. ``--perturb N`` adds the spread of steps and wall times over N reruns with ``atol`` (for
-the semi-implicit cases: ``time_step``) changed by 1-2 %: the captures are chaotic, and their
-cost scatters by about 20 %. ``--doc FILE`` also writes the results as a Markdown page (the
-date, machine, commit, command line, and wall time min / median / max over the repeats per
+stepper wall time (best of ``--repeat``; every repeat's is kept), simulated time, accepted /
+rejected steps, right-hand-side evaluations, contacts, the speed-up over the baseline run in the
+same process (where a case has one) and, for the capture cases, the first contact, closure and
+re-opening times. ``--perturb N`` adds the spread of steps and wall times over N reruns with
+``atol`` (for the semi-implicit cases: ``time_step``) changed by 1-2 %: the captures are chaotic,
+and their cost scatters by about 20 %. ``--doc FILE`` also writes the results as a Markdown page
+(the date, machine, commit, command line, and wall time min / median / max over the repeats per
 case): this is how docs/performance.md is made. See benchmarks/README.md.
 """
 
@@ -302,9 +302,11 @@ def write_doc(path: str, meta: dict, rows: list[dict], scatter: list[dict]) -> N
               "on the same machine and software, run after run; on another CPU or another "
               "numpy or numba the captures' counts move, since a capture is chaotic after its "
               "first impacts and its cost is one draw (`--perturb N` shows the spread over "
-              "reruns with `atol` changed by 1-2 %). **speed-up** is the fastest baseline run's wall "
+              "reruns with `atol` changed by 1-2 %). **speed-up** is the fastest baseline run's "
+              "wall "
               "time over the fastest tethernet run's, both in the same process; the baseline "
-              "(`benchmarks/baseline.py`) is the threads of SPEC Eq. 3 as a vectorised numpy "
+              "(`benchmarks/baseline.py`) is the threads of docs/model.md §4 (Eq. 3) as a "
+              "vectorised numpy "
               "right-hand side under `scipy.integrate.solve_ivp` (RK45, `rtol = atol = 1e-6`), "
               "and exists only for the deployment, which has no contact. The cases are "
               "described in benchmarks/README.md.", "",

@@ -22,8 +22,8 @@ def node_image(i: int, op: str, ns: int) -> int:
     """0-based node index that the square's symmetry ``op`` maps node ``i`` onto.
 
     ``op``: ``"x"`` (x -> -x), ``"y"`` (y -> -y) or ``"d"`` (x <-> y). Net node ``i`` sits in
-    column ``i mod Ns``, row ``i div Ns`` (SPEC 2); corner mass ``Ns^2 + k`` has the corner
-    signs of :func:`tethernet.model.net.corner_signs`.
+    column ``i mod Ns``, row ``i div Ns`` (docs/model.md §2); corner mass ``Ns^2 + k`` has the
+    corner signs of :func:`tethernet.model.net.corner_signs`.
     """
     n2 = ns * ns
     if i < n2:
@@ -81,7 +81,7 @@ def _run(tmp_path_factory, name, overrides, label):
 
 @pytest.fixture(scope="session")
 def deployment_run(tmp_path_factory):
-    """The paper's deployment in 0 g, 2.5 s (SPEC 11), default settings."""
+    """The paper's deployment in 0 g, 2.5 s (docs/model.md §11), default settings."""
     return _run(tmp_path_factory, "deployment", None, "deployment")
 
 
@@ -100,7 +100,7 @@ def free_flight_undamped_run(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def ground_impact_run(tmp_path_factory):
-    """The deployed net falling 1 m onto the ground under 1 g, 2 s (SPEC 11), default
+    """The deployed net falling 1 m onto the ground under 1 g, 2 s (docs/model.md §11), default
     contact models (Hunt-Crossley, damped bristle)."""
     return _run(tmp_path_factory, "ground-impact", None, "ground-impact")
 
@@ -114,7 +114,7 @@ def ground_impact_frictionless_run(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def capture_short_run(tmp_path_factory):
-    """Capture (SPEC 11), Hunt-Crossley without friction, shortened to 2.0 s."""
+    """Capture (docs/model.md §11), Hunt-Crossley without friction, shortened to 2.0 s."""
     return _run(tmp_path_factory, "capture", {"duration": 2.0, "contact.friction": "none"},
                 "capture-short-none")
 

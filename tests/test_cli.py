@@ -139,7 +139,7 @@ def test_impact_json():
     assert {"model", "speed_m_s", "body", "against", "restitution", "nominal_restitution",
             "v0_m_s", "peak_force_N", "duration_s", "max_penetration_m"} <= set(r)
     assert r["model"] == "zhang_sharf" and r["speed_m_s"] == 2.0
-    # SPEC 7: ZS restitution is 1 - alpha_c v0 (Al-Kevlar alpha_c = 0.05)
+    # docs/model.md §7: ZS restitution is 1 - alpha_c v0 (Al-Kevlar alpha_c = 0.05)
     assert r["restitution"] == pytest.approx(0.9, abs=1e-3)
 
 

@@ -121,7 +121,7 @@ def test_rerun_resumes(study):
     assert len(result["rows"]) == len(CONFIGS)
 
 
-# the claims of SPEC 13 that a capture to 1.9 s settles, and that the model reproduces
+# the claims of docs/model.md §13 that a capture to 1.9 s settles, and that the model reproduces
 SHORT_STUDY_CLAIMS = ("capture.first_contact", "capture.node15_duration",
                       "capture.contacts_first_impact")
 
@@ -149,7 +149,8 @@ def test_event_spread():
 
 
 def test_analytic_restitution():
-    # SPEC 7: Hunt-Crossley at 4 m/s with alpha_c = 0.05 gives 0.8329; Zhang-Sharf exactly 0.8
+    # docs/model.md §7: Hunt-Crossley at 4 m/s with alpha_c = 0.05 gives 0.8329; Zhang-Sharf exactly
+    # 0.8
     assert report.analytic_bench_restitution("hunt_crossley", 0.05, 4.0, 0.106) == \
         pytest.approx(0.8329, abs=1e-4)
     assert report.analytic_bench_restitution("zhang_sharf", 0.05, 4.0, 0.106) == \

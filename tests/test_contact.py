@@ -1,5 +1,5 @@
 """Contact in whole runs: detection times, energy balance, the capture's first contact and
-closure, sphere-sphere impacts, friction bench, tunnelling (SPEC 6-8, 10-13)."""
+closure, sphere-sphere impacts, friction bench, tunnelling (docs/model.md §6-8, 10-13)."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def first_debris_onsets(r):
 # -- ground impact ----------------------------------------------------------------------------
 
 def test_ground_impact_free_fall_onsets(ground_impact_run):
-    """SPEC 11: nothing stretches before impact, so node i touches the ground at exactly
+    """docs/model.md §11: nothing stretches before impact, so node i touches the ground at exactly
     t = sqrt(2 (1 - R_i) / g): corner masses at 0.4415 s, inner nodes at 0.4489 s; every
     node's first contact in the event log is there to 1e-4 s."""
     r = ground_impact_run
@@ -54,7 +54,8 @@ def test_ground_impact_free_fall_onsets(ground_impact_run):
 
 
 def test_ground_impact_energy_balance_frictionless(ground_impact_frictionless_run):
-    """SPEC 5/10: under gravity the work of gravity balances kinetic + elastic + dissipated
+    """docs/model.md §5/10: under gravity the work of gravity balances kinetic + elastic +
+    dissipated
     energy through 144 impacts (Hunt-Crossley, no friction), to 2e-4 of the energy scale."""
     r = ground_impact_frictionless_run
     assert r.status == "complete"
@@ -63,7 +64,7 @@ def test_ground_impact_energy_balance_frictionless(ground_impact_frictionless_ru
 
 
 def test_ground_impact_energy_balance_bristle(ground_impact_run):
-    """SPEC 8/10: with the damped bristle the energy balance must close as well (< 1e-3).
+    """docs/model.md §8/10: with the damped bristle the energy balance must close as well (< 1e-3).
 
     BUG (reported): it is 2.3e-2. The slip reset s = smax v_t/|v_t| (kernels/memory.py)
     grows the bristle with F_n during a sliding impact at no cost, and the bristle's elastic
@@ -79,8 +80,8 @@ def test_ground_impact_energy_balance_bristle(ground_impact_run):
 # -- capture ----------------------------------------------------------------------------------
 
 def test_capture_first_contact(capture_short_run):
-    """SPEC 12/13: Hunt-Crossley without friction: first contact about 1.8 s (within 0.05 s),
-    made by nodes 15, 16, 21, 22 at once (same onset to 1e-6 s) on the top face."""
+    """docs/model.md §12/13: Hunt-Crossley without friction: first contact about 1.8 s (within 0.05
+    s), made by nodes 15, 16, 21, 22 at once (same onset to 1e-6 s) on the top face."""
     r = capture_short_run
     first = r.events["first_contact"]
     assert first == pytest.approx(1.8, abs=0.05)
@@ -96,7 +97,7 @@ def test_capture_first_contact(capture_short_run):
 
 
 def test_capture_symmetric_until_2s(capture_short_run, symmetry):
-    """SPEC 11: the capture starts symmetric (cylinder axis through the net's centre) and
+    """docs/model.md §11: the capture starts symmetric (cylinder axis through the net's centre) and
     stays so through its first impacts, up to amplified rounding (< 1e-4 m by 2.0 s; the
     motion is chaotic: a 1e-12 m perturbation grows to 2e-5 m by 2.0 s)."""
     r = capture_short_run
@@ -106,7 +107,7 @@ def test_capture_symmetric_until_2s(capture_short_run, symmetry):
 
 @pytest.mark.parametrize("fixture", ["capture_short_run", "capture_short_bristle_run"])
 def test_capture_energy_balance(fixture, request):
-    """SPEC 10: the capture's energy balance (kinetic + thread and contact elastic +
+    """docs/model.md §10: the capture's energy balance (kinetic + thread and contact elastic +
     dissipated = initial) closes to 2e-4 over 2.0 s, with and without friction (measured
     2e-5 to 3e-5 without, 8e-5 to 9e-5 with the damped bristle)."""
     r = request.getfixturevalue(fixture)
@@ -116,7 +117,8 @@ def test_capture_energy_balance(fixture, request):
 
 
 def test_capture_friction_respects_coulomb(capture_short_bristle_run):
-    """SPEC 8: |F_t| <= mu F_n at every sample of the capture, with equality while slipping."""
+    """docs/model.md §8: |F_t| <= mu F_n at every sample of the capture, with equality while
+    slipping."""
     r = capture_short_bristle_run
     state = r.friction_state
     ft = np.linalg.norm(r.friction_force, axis=2)
@@ -131,8 +133,8 @@ def test_capture_friction_respects_coulomb(capture_short_bristle_run):
 
 @pytest.mark.slow
 def test_full_capture_closure(capture_full_run, capture_short_run):
-    """SPEC 12/13: the full 8 s capture (Hunt-Crossley, no friction) closes: all four corner
-    masses within Rcyl/2 of the axis at about 4.7 s (here between 4.5 and 5.0 s); the first
+    """docs/model.md §12/13: the full 8 s capture (Hunt-Crossley, no friction) closes: all four
+    corner masses within Rcyl/2 of the axis at about 4.7 s (here between 4.5 and 5.0 s); the first
     contact is the same as in the shortened run; the corner masses hit each other near 5 s;
     the energy balance still closes (< 2e-4)."""
     r = capture_full_run
@@ -157,7 +159,7 @@ def test_full_capture_closure(capture_full_run, capture_short_run):
 
 @pytest.mark.parametrize("speed", [0.5, 3.0])
 def test_sphere_sphere_bench_restitution(speed):
-    """SPEC 6-7 (Eqs. 7-9, 14-15): two equal net nodes in a head-on impact: the 1-DOF
+    """docs/model.md §6-7 (Eqs. 7-9, 14-15): two equal net nodes in a head-on impact: the 1-DOF
     restitution law holds with the reduced mass (it does not depend on m), Kevlar-Kevlar
     alpha_c = 0.05, to 1e-3; approach speed = the bench's speed."""
     from scipy.optimize import brentq
@@ -171,8 +173,8 @@ def test_sphere_sphere_bench_restitution(speed):
 
 
 def test_sphere_sphere_oblique_impact_conserves_momentum(tmp_path):
-    """SPEC 6 (Eqs. 7-9): an oblique impact of a net node and a corner mass (Kevlar against
-    aluminium, different masses and radii): total linear momentum conserved (to 1e-12), and
+    """docs/model.md §6 (Eqs. 7-9): an oblique impact of a net node and a corner mass (Kevlar
+    against aluminium, different masses and radii): total linear momentum conserved (to 1e-12), and
     the impulse acts along the line of centres at contact (no tangential impulse: self-contact
     is frictionless)."""
     s0 = load_scenario("capture")
@@ -223,7 +225,7 @@ def drag_result():
 
 
 def test_drag_breakaway_at_mu_s(drag_result):
-    """SPEC 11 friction check: a node resting on the ground pulled by a force rising at
+    """docs/model.md §11 friction check: a node resting on the ground pulled by a force rising at
     0.05 N/s sticks until the pull reaches mu_s F_n (within 1 %)."""
     d = drag_result
     assert d["normal_force_N"] == pytest.approx(9.0478e-3 * G, rel=1e-4)
@@ -232,14 +234,14 @@ def test_drag_breakaway_at_mu_s(drag_result):
 
 
 def test_drag_sliding_at_mu_k(drag_result):
-    """SPEC 8/11: then it slides with |F_t| = mu_k F_n exactly (mu_k = mu_s / 1.25)."""
+    """docs/model.md §8/11: then it slides with |F_t| = mu_k F_n exactly (mu_k = mu_s / 1.25)."""
     d = drag_result
     assert d["mu_k_Fn"] == pytest.approx(d["mu_s_Fn"] / 1.25, rel=1e-12)
     assert d["sliding_force_N"] == pytest.approx(d["mu_k_Fn"], rel=1e-5)
 
 
 def test_drag_coulomb_bound(drag_result):
-    """SPEC 8: |F_t| <= mu F_n at every sample of the drag (ratio <= 1 + 1e-9)."""
+    """docs/model.md §8: |F_t| <= mu F_n at every sample of the drag (ratio <= 1 + 1e-9)."""
     assert drag_result["max_friction_ratio"] <= 1 + 1e-9
     assert drag_result["max_friction_ratio"] > 0.99  # it did reach the bound
 
@@ -273,7 +275,8 @@ def _pressed_node(press_n: float, lift_speed: float = 0.0):
 
 @pytest.mark.parametrize("press_n", [0.0, 50.0])
 def test_bristle_tolerance_follows_the_contact_load(press_n):
-    """SPEC 10: the bristle deflection's tolerance is on its own scale, ``bristle_rtol`` of
+    """docs/model.md §10: the bristle deflection's tolerance is on its own scale, ``bristle_rtol``
+    of
     ``mu_s F_n / k_b`` (the deflection at which the contact slips), and at least
     ``bristle_atol``: the bench's resting node keeps the floor (1e-13 m), a node pressed by
     50 N gets 1e-4 * 0.19 * 50 N / 1.05e8 N/m ~ 9e-12 m."""
@@ -311,7 +314,7 @@ def test_bristle_tolerance_returns_to_the_floor_when_the_contact_ends():
 # -- tunnelling ----------------------------------------------------------------------------------
 
 def test_tunnelling_is_reported_and_keeps_results(tmp_path):
-    """SPEC 6: a penetration deeper than R_i (here: net contacts 1e6 times too soft in the
+    """docs/model.md §6: a penetration deeper than R_i (here: net contacts 1e6 times too soft in the
     ground impact) is reported (time, node, depth) and ends the run as a failed integration;
     the results so far are kept in a file marked 'failed'."""
     over = {"contact.net_stiffness_factor": 1e-6, "duration": 0.6}
@@ -329,8 +332,8 @@ def test_tunnelling_is_reported_and_keeps_results(tmp_path):
 
 
 def test_tunnelling_warn_mode_completes(tmp_path):
-    """SPEC 6: with contact.tunnelling = "warn" the fault is reported (in the file's message)
-    but the run goes on to the end."""
+    """docs/model.md §6: with contact.tunnelling = "warn" the fault is reported (in the file's
+    message) but the run goes on to the end."""
     over = {"contact.net_stiffness_factor": 1e-6, "duration": 0.6,
             "contact.tunnelling": "warn"}
     r = tethernet.run("ground-impact", over, out=tmp_path)
@@ -340,8 +343,8 @@ def test_tunnelling_warn_mode_completes(tmp_path):
 
 
 def test_fast_point_body_does_not_jump_through_thin_cylinder(tmp_path):
-    """SPEC 10 (stepping over thin bodies): a node in free flight at 300 m/s towards a thin
-    cylinder (0.5 mm high disc) must not skip it: the step limit makes the contact seen (the
+    """docs/model.md §10 (stepping over thin bodies): a node in free flight at 300 m/s towards a
+    thin cylinder (0.5 mm high disc) must not skip it: the step limit makes the contact seen (the
     node either bounces or is reported as tunnelling, never silently passes)."""
     s0 = load_scenario("capture")
     from tethernet.model.net import build_net

@@ -1,5 +1,5 @@
 """Contact geometry: sphere against the cylinder (both modes) and the ground, and the
-broad-phase search of sphere-sphere contacts (SPEC 6, paper Table 2 and Eqs. 5-9)."""
+broad-phase search of sphere-sphere contacts (docs/model.md §6, paper Table 2 and Eqs. 5-9)."""
 
 from __future__ import annotations
 
@@ -55,8 +55,8 @@ def random_points(rng, region, count):
 
 @pytest.mark.parametrize("region, slot", [("top", 0), ("lateral", 1), ("bottom", 2)])
 def test_modes_agree_with_table2_away_from_rim(region, slot):
-    """SPEC 6: on a face, away from the rim, closest_point is exactly Table 2, and so is the
-    faces mode's slot for that face (penetration and outward normal)."""
+    """docs/model.md §6: on a face, away from the rim, closest_point is exactly Table 2, and so is
+    the faces mode's slot for that face (penetration and outward normal)."""
     rng = np.random.default_rng(slot)
     for p in random_points(rng, region, 300):
         d_ref, n_ref = table2(p)[slot]
@@ -71,8 +71,8 @@ def test_modes_agree_with_table2_away_from_rim(region, slot):
 
 
 def test_faces_mode_other_faces_do_not_fire_on_top():
-    """SPEC 6 faces mode: a node just above the top face's centre touches the top face only
-    (the lateral slot needs |z - zc| < h/2; the bottom slot is on the other side)."""
+    """docs/model.md §6 faces mode: a node just above the top face's centre touches the top face
+    only (the lateral slot needs |z - zc| < h/2; the bottom slot is on the other side)."""
     p = C + [0.1, 0.1, HH + 0.5 * R_NODE]
     assert face(0, p)[0] == pytest.approx(0.5 * R_NODE)
     assert not face(1, p)[0] > 0
@@ -81,7 +81,7 @@ def test_faces_mode_other_faces_do_not_fire_on_top():
 
 @pytest.mark.parametrize("height", [0.3, 0.7, 0.95])
 def test_rim_contact_continuous_closest_point(height):
-    """SPEC 6: scanning a node radially across the top rim at a fixed height above the top
+    """docs/model.md §6: scanning a node radially across the top rim at a fixed height above the top
     face, the closest_point penetration and normal change continuously (no jump of order R,
     which at this stiffness would be a spurious 1e5 N force)."""
     z = HH + height * R_NODE
@@ -104,8 +104,8 @@ def test_rim_contact_continuous_closest_point(height):
 
 
 def test_rim_contact_continuous_down_the_side():
-    """SPEC 6: scanning a node down over the rim onto the lateral face (radial offset fixed),
-    the closest_point penetration is continuous and ends as Table 2's lateral formula."""
+    """docs/model.md §6: scanning a node down over the rim onto the lateral face (radial offset
+    fixed), the closest_point penetration is continuous and ends as Table 2's lateral formula."""
     d_off = 0.4 * R_NODE
     zs = np.linspace(HH + 1.2 * R_NODE, HH - 3 * R_NODE, 20001)
     step = abs(zs[1] - zs[0])
@@ -118,7 +118,7 @@ def test_rim_contact_continuous_down_the_side():
 
 
 def test_faces_mode_rim_jump_documented():
-    """SPEC 6: the faces mode is the paper's Table 2 literally; just beyond the top rim no
+    """docs/model.md §6: the faces mode is the paper's Table 2 literally; just beyond the top rim no
     face fires, so its penetration jumps from R - (z - h/2) to nothing there (the flaw that
     closest_point removes)."""
     z = HH + 0.5 * R_NODE
@@ -132,8 +132,8 @@ def test_faces_mode_rim_jump_documented():
 @pytest.mark.parametrize("offset", [
     (0.0, 0.0, 0.5), (0.5, 0.2, 0.9), (0.95, 0.0, 0.0), (0.1, -0.3, -0.8), (0.0, 0.0, 0.0)])
 def test_centre_inside_is_tunnelling(offset):
-    """SPEC 6: a node centre inside the solid cylinder gives delta > R_i (a tunnelling fault
-    for the caller to report), never a small or negative penetration."""
+    """docs/model.md §6: a node centre inside the solid cylinder gives delta > R_i (a tunnelling
+    fault for the caller to report), never a small or negative penetration."""
     p = C + np.array(offset)
     delta = closest(p)[0]
     assert delta > R_NODE
@@ -146,8 +146,8 @@ def test_centre_inside_is_tunnelling(offset):
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("mode", ["closest_point", "faces"])
 def test_arbitrary_axis_gives_same_penetrations(seed, mode):
-    """SPEC 6: the geometry depends only on the node's position relative to the body: rotating
-    the whole problem (axis along an arbitrary direction, the centre moved) gives the same
+    """docs/model.md §6: the geometry depends only on the node's position relative to the body:
+    rotating the whole problem (axis along an arbitrary direction, the centre moved) gives the same
     penetrations and rotated normals, in both modes."""
     rng = np.random.default_rng(seed)
     rot = Rotation.random(random_state=seed).as_matrix()
@@ -175,7 +175,7 @@ def test_arbitrary_axis_gives_same_penetrations(seed, mode):
 
 
 def test_ground_contact():
-    """SPEC 6 / 11: the ground is the half-space below the plane through c with normal n:
+    """docs/model.md §6 / 11: the ground is the half-space below the plane through c with normal n:
     delta = R - (p - c) . n, normal n; any orientation."""
     assert g.ground_contact(0.3, 0.4, 0.005, 0.01, 0, 0, 0, 0, 0, 1)[:4] == \
         pytest.approx((0.005, 0.0, 0.0, 1.0))
@@ -238,7 +238,7 @@ def make_config(kind, n, rng):
 @pytest.mark.parametrize("kind, n, seed", CONFIGS)
 @pytest.mark.parametrize("reach", [1.0, 1.4])
 def test_broad_phase_matches_all_pairs(kind, n, seed, reach):
-    """SPEC 6 (self-contact among all nodes): the hash-grid search finds exactly the pairs
+    """docs/model.md §6 (self-contact among all nodes): the hash-grid search finds exactly the pairs
     i < j with |r_j - r_i| < reach (R_i + R_j) of the all-pairs reference, for spread,
     clustered, net-like, far-from-origin (negative and large cell indices) and single-cell
     configurations."""

@@ -1,4 +1,4 @@
-"""Time integration and conservation laws of whole runs (SPEC 5, 10, 11, 12, 13)."""
+"""Time integration and conservation laws of whole runs (docs/model.md §5, 10, 11, 12, 13)."""
 
 from __future__ import annotations
 
@@ -30,7 +30,8 @@ def angular_momentum_about_com(r):
 # -- free flight ----------------------------------------------------------------------------
 
 def test_free_flight_linear_momentum(free_flight_run):
-    """SPEC 5/11: no external force: total linear momentum is conserved (to 1e-10 relative),
+    """docs/model.md §5/11: no external force: total linear momentum is conserved (to 1e-10
+    relative),
     in the recorded series, from the node velocities, and in the summary's momentum_drift."""
     r = free_flight_run
     assert r.status == "complete"
@@ -43,7 +44,7 @@ def test_free_flight_linear_momentum(free_flight_run):
 
 
 def test_free_flight_angular_momentum(free_flight_run):
-    """SPEC 11: the spinning net's angular momentum about its centre of mass is conserved
+    """docs/model.md §11: the spinning net's angular momentum about its centre of mass is conserved
     (central, internal thread forces), to 1e-8 relative."""
     r = free_flight_run
     L = angular_momentum_about_com(r)
@@ -63,8 +64,8 @@ def test_free_flight_threads_work(free_flight_run):
 
 
 def test_free_flight_undamped_conserves_energy(free_flight_undamped_run):
-    """SPEC 11: without thread damping (net.beta = 0) the mechanical energy (kinetic + thread
-    elastic) is conserved, and nothing is recorded as dissipated."""
+    """docs/model.md §11: without thread damping (net.beta = 0) the mechanical energy (kinetic +
+    thread elastic) is conserved, and nothing is recorded as dissipated."""
     r = free_flight_undamped_run
     e = r.energy
     assert np.all(e[:, 3] == 0.0) and np.all(e[:, 4] == 0.0)
@@ -79,7 +80,7 @@ def test_free_flight_undamped_conserves_energy(free_flight_undamped_run):
 # -- deployment -----------------------------------------------------------------------------
 
 def test_deployment_energy_and_momentum(deployment_run):
-    """SPEC 11: the deployment closes its energy balance (kinetic + elastic + dissipated =
+    """docs/model.md §11: the deployment closes its energy balance (kinetic + elastic + dissipated =
     initial, 0 g) to 1e-4, and its linear momentum drifts less than 1e-10."""
     r = deployment_run
     s = r.summary
@@ -91,7 +92,7 @@ def test_deployment_energy_and_momentum(deployment_run):
 
 
 def test_deployment_corner_threads_taut_at_0_3604(deployment_run):
-    """SPEC 12: every thread is slack until the corner threads become taut at t = 0.3604 s
+    """docs/model.md §12: every thread is slack until the corner threads become taut at t = 0.3604 s
     (root of 6 t^2 + 2 t - 1.5 = 0); then the corner masses are pulled (the snap is over in
     well under a sample interval, so it shows in node_thread_force_peak, the maximum since
     the previous sample)."""
@@ -110,8 +111,8 @@ def test_deployment_corner_threads_taut_at_0_3604(deployment_run):
 
 
 def test_deployment_symmetry(deployment_run, symmetry):
-    """SPEC 11: the start is symmetric under x -> -x, y -> -y and x <-> y, so mirrored nodes
-    keep mirrored coordinates, up to accumulated rounding: to 1e-6 m through 2.0 s (in fact
+    """docs/model.md §11: the start is symmetric under x -> -x, y -> -y and x <-> y, so mirrored
+    nodes keep mirrored coordinates, up to accumulated rounding: to 1e-6 m through 2.0 s (in fact
     bit-exact until about 1.3 s), and to 2e-5 m over the whole 2.5 s (the threads' snaps
     amplify rounding; measured 7e-7 to 5e-6 m at 2.5 s, depending on the build)."""
     r = deployment_run
@@ -141,8 +142,9 @@ def deployment_measured(deployment_run):
                                    if c.section == "deployment" and not c.no_verdict],
                          ids=lambda c: c.id)
 def test_deployment_reproduces_the_paper(deployment_measured, claim):
-    """SPEC 13, with the validation report's claims and tolerances (tethernet.report.claims):
-    the first tension peak on nodes 37 and 1 at 0.36 s, a second peak on node 1, tension then
+    """docs/model.md §13, with the validation report's claims and tolerances
+    (tethernet.report.claims): the first tension peak on nodes 37 and 1 at 0.36 s, a second peak on
+    node 1, tension then
     reaching node 8 and then node 15, the symmetric groups staying symmetric."""
     got = {c.name: deployment_measured[c.name] for c in claim.checks}
     assert claims.outcome(claim, deployment_measured) == claims.REPRODUCED, got
@@ -190,8 +192,8 @@ def scipy_reference(deployment_half_second):
 
 @pytest.mark.parametrize("tol, bound", [(None, 1e-5), (1e-10, 1e-8)])
 def test_compiled_stepper_matches_scipy(scipy_reference, tmp_path, tol, bound):
-    """SPEC 10: the compiled Dormand-Prince agrees with scipy's solve_ivp (RK45, rtol = atol =
-    1e-10) on the same right-hand side over 0.5 s of deployment (corner threads snapping at
+    """docs/model.md §10: the compiled Dormand-Prince agrees with scipy's solve_ivp (RK45, rtol =
+    atol = 1e-10) on the same right-hand side over 0.5 s of deployment (corner threads snapping at
     0.36 s): to 1e-5 m at the default tolerance 1e-6, to 1e-8 m at 1e-10."""
     t_ref, p_ref = scipy_reference
     over = {"duration": 0.5}
@@ -205,7 +207,7 @@ def test_compiled_stepper_matches_scipy(scipy_reference, tmp_path, tol, bound):
 
 
 def test_evaluate_rhs_is_newton(deployment_half_second):
-    """SPEC 5: dy/dt = (v, F / m) with F the thread forces (nothing else in 0 g without
+    """docs/model.md §5: dy/dt = (v, F / m) with F the thread forces (nothing else in 0 g without
     contact), checked at a stretched state against a direct computation."""
     model = deployment_half_second
     net = model.net

@@ -80,7 +80,7 @@ def large21(tmp_path_factory):
 
 def test_capture_large_21_conserves_momentum_and_energy(large21):
     """A 21 x 21 capture, before any contact: linear momentum conserved to 1e-10 (no external
-    force), work-energy balance closed to 1e-4 (SPEC 5, issue 5)."""
+    force), work-energy balance closed to 1e-4 (docs/model.md §5, issue 5)."""
     s = large21.summary
     assert s["status"] == "complete"
     assert s["events"]["first_contact"] is None

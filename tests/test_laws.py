@@ -1,4 +1,4 @@
-"""Contact force laws: normal models and their restitution, friction bristles (SPEC 7-8,
+"""Contact force laws: normal models and their restitution, friction bristles (docs/model.md §7-8,
 paper Table 3 and Eqs. 10-11, 21-27)."""
 
 from __future__ import annotations
@@ -23,7 +23,8 @@ def lam(model, alpha, kbar, v0):
 
 
 def analytic_restitution(a: float) -> float:
-    """Root e of ``ln((1 + a)/(1 - e a)) = (1 + e) a`` (SPEC 7), ``a = lambda v0 / kbar``."""
+    """Root e of ``ln((1 + a)/(1 - e a)) = (1 + e) a`` (docs/model.md §7), ``a = lambda v0 /
+    kbar``."""
     if a == 0.0:
         return 1.0
 
@@ -61,7 +62,7 @@ def test_lambda_table3(alpha, v0):
 
 @pytest.mark.parametrize("alpha_v0", [1e-3, 1e-4, 1e-5, 1e-6, 1e-7])
 def test_zhang_sharf_tends_to_hunt_crossley(alpha_v0):
-    """SPEC 7: ZS's lambda tends to HC's 3/2 alpha kbar as alpha_c v0 -> 0 (the ZS root
+    """docs/model.md §7: ZS's lambda tends to HC's 3/2 alpha kbar as alpha_c v0 -> 0 (the ZS root
     a = 3 (1 - e^2) / (2 (1 + e^3)) + ..., so lambda / (3/2 alpha kbar) = 1 + O(alpha v0)).
 
     BUG (reported): kernels/laws.py::zhang_sharf_root evaluates
@@ -79,20 +80,20 @@ def test_zhang_sharf_tends_to_hunt_crossley(alpha_v0):
 @pytest.mark.parametrize("alpha, v0", [(0.05, 0.1), (0.05, 2.0), (0.05, 4.0), (0.25, 1.0),
                                        (0.25, 3.0), (0.1, 9.0), (0.5, 1.9)])
 def test_zhang_sharf_restitution_exact(alpha, v0):
-    """SPEC 7: ZS's lambda gives exactly e = 1 - alpha_c v0 in the 1-DOF impact."""
+    """docs/model.md §7: ZS's lambda gives exactly e = 1 - alpha_c v0 in the 1-DOF impact."""
     assert model_restitution("zhang_sharf", alpha, v0) == pytest.approx(1 - alpha * v0,
                                                                         abs=1e-10)
 
 
 def test_hunt_crossley_restitution_check_value():
-    """SPEC 7 check value: HC at v0 = 4 m/s, alpha_c = 0.05 gives e = 0.8329 (not 0.8)."""
+    """docs/model.md §7 check value: HC at v0 = 4 m/s, alpha_c = 0.05 gives e = 0.8329 (not 0.8)."""
     assert model_restitution("hunt_crossley", 0.05, 4.0) == pytest.approx(0.8329, abs=5e-5)
 
 
 @pytest.mark.parametrize("model", ["hunt_crossley", "herbert_mcwhannel",
                                    "lankarani_nikravesh", "zhang_sharf"])
 def test_small_alpha_v0_restitution_near_nominal(model):
-    """SPEC 7: the Hertz-type models with lambda -> 3/2 alpha kbar give e close to
+    """docs/model.md §7: the Hertz-type models with lambda -> 3/2 alpha kbar give e close to
     1 - alpha_c v0 for small alpha_c v0."""
     e = model_restitution(model, 0.05, 0.2)  # alpha v0 = 0.01
     assert e == pytest.approx(0.99, abs=5e-4)
@@ -107,8 +108,8 @@ def test_lee_wang_small_alpha_v0_restitution():
 
 @pytest.mark.parametrize("model", ["hunt_crossley", "lankarani_nikravesh", "zhang_sharf"])
 def test_restitution_law_by_direct_integration(model):
-    """SPEC 7: integrating m x'' = F_n(delta, delta_dot) of normal_force over one impact gives
-    the separation/approach ratio that solves ln((1 + a)/(1 - e a)) = (1 + e) a (n = 1.5)."""
+    """docs/model.md §7: integrating m x'' = F_n(delta, delta_dot) of normal_force over one impact
+    gives the separation/approach ratio that solves ln((1 + a)/(1 - e a)) = (1 + e) a (n = 1.5)."""
     m, kbar, alpha, v0, n = 0.01, 5e8, 0.05, 4.0, 1.5
     lm = lam(model, alpha, kbar, v0)
 
@@ -133,7 +134,7 @@ def test_restitution_law_by_direct_integration(model):
 @pytest.mark.parametrize("speed", [0.5, 2.0, 4.0])
 @pytest.mark.parametrize("model", HERTZ_MODELS)
 def test_impact_bench_matches_analytic_restitution(model, speed, alpha_c):
-    """SPEC 7 through the whole simulator (stepper, onset location, contact memory, event
+    """docs/model.md §7 through the whole simulator (stepper, onset location, contact memory, event
     log): a node hitting the aluminium plane separates at e times its approach speed, e from
     the 1-DOF restitution law with this model's lambda, to 1e-3."""
     r = calibration.impact(model, speed, alpha_c=alpha_c)
@@ -146,9 +147,9 @@ def test_impact_bench_matches_analytic_restitution(model, speed, alpha_c):
 
 @pytest.mark.parametrize("speed", [0.5, 2.0, 4.0])
 def test_linear_model_restitution(speed):
-    """SPEC 7 (Eq. 10): the linear spring-damper with c = 2 xi sqrt(m k_c) has a restitution
-    near exp(-pi xi / sqrt(1 - xi^2)) (xi = 0.106), whatever the speed (within 2 %; the force
-    jumps at onset and is not clamped)."""
+    """docs/model.md §7 (Eq. 10): the linear spring-damper with c = 2 xi sqrt(m k_c) has a
+    restitution near exp(-pi xi / sqrt(1 - xi^2)) (xi = 0.106), whatever the speed (within 2 %; the
+    force jumps at onset and is not clamped)."""
     xi = 0.106
     expected = math.exp(-math.pi * xi / math.sqrt(1 - xi * xi))
     r = calibration.impact("linear", speed)
@@ -158,7 +159,7 @@ def test_linear_model_restitution(speed):
 def test_elastic_impact_matches_hertz_theory():
     """Hertz theory for an elastic impact (alpha_c = 0): delta_max = (5 m v^2 / (4 kbar))^(2/5),
     duration 2 (delta_max / v) sqrt(pi) Gamma(7/5) / Gamma(9/10), peak kbar delta_max^1.5,
-    restitution 1; kbar = 4/3 sqrt(R) E* times 0.1 for a net node (SPEC 7, Eqs. 12-13)."""
+    restitution 1; kbar = 4/3 sqrt(R) E* times 0.1 for a net node (docs/model.md §7, Eqs. 12-13)."""
     from scipy.special import gamma
 
     from tethernet.model.materials import BUILTIN_MATERIALS as mats
@@ -185,7 +186,7 @@ def test_elastic_impact_matches_hertz_theory():
 
 @pytest.mark.parametrize("model", HERTZ_MODELS)
 def test_nonlinear_force_starts_at_zero_and_never_pulls(model):
-    """SPEC 7 (Eq. 11): F_n = kbar delta^n + lambda delta^n delta_dot is zero at delta = 0
+    """docs/model.md §7 (Eq. 11): F_n = kbar delta^n + lambda delta^n delta_dot is zero at delta = 0
     (for any delta_dot), positive while compressing, clamped at 0 (never pulls) for a fast
     separation; the elastic part and its energy are kbar delta^n, kbar delta^(n+1)/(n+1)."""
     kbar, n = 4e8, 1.5
@@ -214,7 +215,7 @@ def test_nonlinear_force_starts_at_zero_and_never_pulls(model):
 
 
 def test_linear_force_jumps_and_pulls():
-    """SPEC 7 (Eq. 10): the linear law F = k_c delta + c delta_dot jumps at onset (F(0) =
+    """docs/model.md §7 (Eq. 10): the linear law F = k_c delta + c delta_dot jumps at onset (F(0) =
     c delta_dot) and goes negative at a fast separation (not clamped by default)."""
     k, c = 2e6, 30.0
     f, fel, eel = laws.normal_force(CODE["linear"], 0.0, 2.0, 0.0, 0.0, 1.5, k, c)
@@ -232,7 +233,7 @@ MU_S, MU_K, V_D = 0.19, 0.19 / 1.25, 1e-3
 
 @pytest.mark.parametrize("c", [206.0, 0.0])
 def test_bristle_coulomb_bound_random(c):
-    """SPEC 8: |F_t| <= mu F_n at every instant, for random deflections and velocities
+    """docs/model.md §8: |F_t| <= mu F_n at every instant, for random deflections and velocities
     (damped c = 206 and undamped bristle); mu = mu_k above v_d, mu_s below (Eq. 24);
     sticking: F_t = -k s - c v_t and s_dot = v_t; slipping: F_t = -mu F_n v_t/|v_t|,
     s_dot = 0."""
@@ -258,7 +259,7 @@ def test_bristle_coulomb_bound_random(c):
 
 
 def test_bristle_slipping_force():
-    """SPEC 8 (Eqs. 25-27): a deflection beyond smax while sliding above v_d slips with
+    """docs/model.md §8 (Eqs. 25-27): a deflection beyond smax while sliding above v_d slips with
     F_t = -mu_k F_n v_t / |v_t| exactly, opposite to v_t."""
     fn, k = 2.0, 1.05e8
     v = np.array([0.3, -0.4, 0.0])
@@ -270,7 +271,8 @@ def test_bristle_slipping_force():
 
 
 def test_bristle_sticking_below_bound():
-    """SPEC 8: a small deflection at rest sticks with F_t = -k_b s (mu = mu_s below v_d)."""
+    """docs/model.md §8: a small deflection at rest sticks with F_t = -k_b s (mu = mu_s below
+    v_d)."""
     fn, k = 2.0, 1.05e8
     s = np.array([1e-10, 2e-10, 0.0])
     v = np.array([1e-5, 0.0, 0.0])
@@ -282,7 +284,7 @@ def test_bristle_sticking_below_bound():
 
 
 def test_undamped_bristle_does_not_grow_beyond_smax():
-    """SPEC 8, undamped bristle (Eqs. 21-23): ``s`` integrates v_t only while |s| < smax;
+    """docs/model.md §8, undamped bristle (Eqs. 21-23): ``s`` integrates v_t only while |s| < smax;
     at the saturated deflection ``s = smax v_t/|v_t|`` (the slip reset) with the node still
     sliding the same way, the bristle must not deflect further (s . s_dot <= 0).
 
@@ -307,7 +309,7 @@ def test_undamped_bristle_does_not_grow_beyond_smax():
 
 
 def test_friction_mu_threshold():
-    """SPEC 8 (Eq. 24): mu = mu_k when v_t > v_d, else mu_s (v_t = v_d is static)."""
+    """docs/model.md §8 (Eq. 24): mu = mu_k when v_t > v_d, else mu_s (v_t = v_d is static)."""
     assert laws.friction_mu(2e-3, MU_S, MU_K, V_D) == MU_K
     assert laws.friction_mu(1e-3, MU_S, MU_K, V_D) == MU_S
     assert laws.friction_mu(0.0, MU_S, MU_K, V_D) == MU_S

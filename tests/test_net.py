@@ -1,5 +1,5 @@
-"""The lumped-parameter net: numbering, topology, masses, stiffness, radii, omega_1 (SPEC 2-4,
-6, 12; paper Eqs. 1-3 and Table 1)."""
+"""The lumped-parameter net: numbering, topology, masses, stiffness, radii, omega_1 (docs/model.md
+§2-4, 6, 12; paper Eqs. 1-3 and Table 1)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,8 @@ def links(ns):
 
 
 def test_table1_links():
-    """SPEC 2 / Table 1 check values: links 1..5, 60 and the corner threads 61..64 (Ns = 6)."""
+    """docs/model.md §2 / Table 1 check values: links 1..5, 60 and the corner threads 61..64 (Ns =
+    6)."""
     lk = links(6)
     assert len(lk) == 64
     assert lk[:5] == [(1, 2), (1, 7), (2, 3), (2, 8), (3, 4)]
@@ -31,13 +32,13 @@ def test_table1_links():
 
 
 def test_two_by_two_net_links():
-    """SPEC 2, Eq. 1 by hand for Ns = 2: 1-2, 1-3, 2-4, 3-4, then the corner threads."""
+    """docs/model.md §2, Eq. 1 by hand for Ns = 2: 1-2, 1-3, 2-4, 3-4, then the corner threads."""
     assert links(2) == [(1, 2), (1, 3), (2, 4), (3, 4), (1, 5), (2, 6), (3, 7), (4, 8)]
 
 
 @pytest.mark.parametrize("ns", [2, 3, 4, 6, 7, 11, 20])
 def test_thread_count_and_eq1_rule(ns):
-    """SPEC 2: 2 Ns (Ns - 1) inner threads built by Eq. 1's loop (in loop order), + 4."""
+    """docs/model.md §2: 2 Ns (Ns - 1) inner threads built by Eq. 1's loop (in loop order), + 4."""
     lk = links(ns)
     n2 = ns * ns
     assert len(lk) == 2 * ns * (ns - 1) + 4
@@ -49,7 +50,7 @@ def test_thread_count_and_eq1_rule(ns):
 
 
 def test_node_positions_numbering(paper_net):
-    """SPEC 2: node 1 at (-X,-Y), Ns at (+X,-Y), Ns^2-Ns+1 at (-X,+Y), Ns^2 at (+X,+Y);
+    """docs/model.md §2: node 1 at (-X,-Y), Ns at (+X,-Y), Ns^2-Ns+1 at (-X,+Y), Ns^2 at (+X,+Y);
     x = -L/2 + c l0, y = -L/2 + r l0; corner masses on the outward diagonals at lCT0."""
     p = paper_net.deployed_position
     ns = 6
@@ -69,21 +70,23 @@ def test_node_positions_numbering(paper_net):
 
 
 def test_deployed_threads_straight(paper_net):
-    """SPEC 12: in the fully deployed net every thread is straight at its unstretched length."""
+    """docs/model.md §12: in the fully deployed net every thread is straight at its unstretched
+    length."""
     p = paper_net.deployed_position
     length = np.linalg.norm(p[paper_net.thread_j] - p[paper_net.thread_i], axis=1)
     np.testing.assert_allclose(length, paper_net.thread_rest_length, rtol=1e-12)
 
 
 def test_thread_masses(paper_net):
-    """SPEC 3 check values: m_p = rho pi R^2 l0: inner 4.5239e-3 kg, corner 2.5591e-2 kg."""
+    """docs/model.md §3 check values: m_p = rho pi R^2 l0: inner 4.5239e-3 kg, corner 2.5591e-2
+    kg."""
     m = paper_net.thread_mass
     assert m[:60] == pytest.approx(np.full(60, 4.5239e-3), rel=5e-5)
     assert m[60:] == pytest.approx(np.full(4, 2.5591e-2), rel=5e-5)
 
 
 def test_node_masses(paper_net):
-    """SPEC 3 check values (Eq. 2): inner 9.0478e-3, edge 6.7858e-3, net corner 1.7319e-2,
+    """docs/model.md §3 check values (Eq. 2): inner 9.0478e-3, edge 6.7858e-3, net corner 1.7319e-2,
     corner mass 0.51280, whole system 2.3738 kg."""
     m = paper_net.node_mass
     assert m[7] == pytest.approx(9.0478e-3, rel=5e-5)      # node 8: 4 inner threads
@@ -98,15 +101,15 @@ def test_node_masses(paper_net):
 
 
 def test_thread_stiffness(paper_net):
-    """SPEC 4 check values: k = E A / l0: inner 2.1991e5 N/m, corner 6.2201e5 N/m."""
+    """docs/model.md §4 check values: k = E A / l0: inner 2.1991e5 N/m, corner 6.2201e5 N/m."""
     k = paper_net.thread_stiffness
     assert k[:60] == pytest.approx(np.full(60, 2.1991e5), rel=5e-5)
     assert k[60:] == pytest.approx(np.full(4, 6.2201e5), rel=5e-5)
 
 
 def test_contact_radii(paper_net):
-    """SPEC 6 check values: R = (3 m / (4 pi rho))^(1/3): inner node 1.1447e-2 m, corner mass
-    4.3971e-2 m (rho = 1440 for both, as printed)."""
+    """docs/model.md §6 check values: R = (3 m / (4 pi rho))^(1/3): inner node 1.1447e-2 m, corner
+    mass 4.3971e-2 m (rho = 1440 for both, as printed)."""
     r = paper_net.node_radius
     assert r[7] == pytest.approx(1.1447e-2, rel=5e-5)
     assert r[36:] == pytest.approx(np.full(4, 4.3971e-2), rel=5e-5)
@@ -116,15 +119,16 @@ def test_contact_radii(paper_net):
 
 
 def test_omega1_and_beta(paper_net):
-    """SPEC 4/12 check values: omega_1 = 381.96 rad/s, beta = 2 xi / omega_1 = 5.5504e-4 s."""
+    """docs/model.md §4/12 check values: omega_1 = 381.96 rad/s, beta = 2 xi / omega_1 = 5.5504e-4
+    s."""
     s = load_scenario("deployment")
     assert lowest_natural_frequency(paper_net) == pytest.approx(381.96, abs=0.005)
     assert thread_damping(paper_net, s.net) == pytest.approx(5.5504e-4, rel=5e-5)
 
 
 def test_omega1_from_full_3d_problem(paper_net):
-    """SPEC 12: the 3-D linearisation (120 dof) has 56 zero modes (64 threads), and its lowest
-    non-zero frequency is omega_1 = 381.96 rad/s (independent of the in-plane reduction)."""
+    """docs/model.md §12: the 3-D linearisation (120 dof) has 56 zero modes (64 threads), and its
+    lowest non-zero frequency is omega_1 = 381.96 rad/s (independent of the in-plane reduction)."""
     k = stiffness_matrix(paper_net, paper_net.deployed_position, dims=3).toarray()
     m = np.repeat(paper_net.node_mass, 3)
     w2 = scipy.linalg.eigh(k, np.diag(m), eigvals_only=True)
@@ -135,14 +139,14 @@ def test_omega1_from_full_3d_problem(paper_net):
 
 
 def test_beta_given_directly(paper_net):
-    """SPEC 4: ``beta`` may be given directly (a number overrides "auto")."""
+    """docs/model.md §4: ``beta`` may be given directly (a number overrides "auto")."""
     s = load_scenario("deployment", {"net.beta": 1.25e-3})
     assert thread_damping(paper_net, s.net) == 1.25e-3
 
 
 @pytest.mark.parametrize("seed", range(6))
 def test_mass_conservation_random_nets(seed):
-    """SPEC 3 (Eq. 2): lumping conserves mass: sum of node masses = sum of thread masses +
+    """docs/model.md §3 (Eq. 2): lumping conserves mass: sum of node masses = sum of thread masses +
     4 mCM, for any Ns >= 2, mesh length, thread radii and corner mass."""
     rng = np.random.default_rng(seed)
     ns = int(rng.integers(2, 16))
@@ -171,8 +175,8 @@ def test_mass_conservation_random_nets(seed):
 
 
 def test_deployment_initial_state(paper_net):
-    """SPEC 11: partially closed net (every thread at l0 / 2, corner threads too), all at rest
-    but the corner masses: (-1,-1,-2), (1,-1,-2), (-1,1,-2), (1,1,-2) m/s."""
+    """docs/model.md §11: partially closed net (every thread at l0 / 2, corner threads too), all at
+    rest but the corner masses: (-1,-1,-2), (1,-1,-2), (-1,1,-2), (1,1,-2) m/s."""
     s = load_scenario("deployment")
     pos, vel = initial_state(paper_net, s.net, s.initial)
     length = np.linalg.norm(pos[paper_net.thread_j] - pos[paper_net.thread_i], axis=1)

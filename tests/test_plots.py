@@ -19,7 +19,7 @@ from tethernet.plots.snapshots import default_times
 pytestmark = pytest.mark.slow  # figures of whole runs
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-FIRST_CONTACT = 1.8225  # s, capture first contact (SPEC 13: about 1.8 s)
+FIRST_CONTACT = 1.8225  # s, capture first contact (docs/model.md §13: about 1.8 s)
 
 
 @pytest.fixture(scope="module")

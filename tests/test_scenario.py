@@ -1,5 +1,5 @@
 """Scenario input: every bad field is rejected up front with a one-line ScenarioError naming
-the field and what is allowed; overrides; TOML round trip; built-in scenarios (SPEC 9, 11:
+the field and what is allowed; overrides; TOML round trip; built-in scenarios (docs/model.md §9, 11:
 materials and pairs are data; scenarios are validated before any work)."""
 
 from __future__ import annotations
@@ -127,7 +127,8 @@ def test_infinite_values_rejected(data, field):
 
 
 def test_pair_with_properties_accepted():
-    """SPEC 9: a new material with its [[contact_pairs]] entries is plain data and loads."""
+    """docs/model.md §9: a new material with its [[contact_pairs]] entries is plain data and
+    loads."""
     s = load_scenario({"materials": {"titanium": TITANIUM},
                        "debris": [{"material": "titanium"}],
                        "contact_pairs": [
@@ -136,13 +137,13 @@ def test_pair_with_properties_accepted():
     pairs = s.pair_table()
     p = pairs[("kevlar", "titanium")]
     assert p.alpha_c == 0.07 and p.mu_s == 0.3
-    assert p.mu_k == pytest.approx(0.3 / 1.25)  # SPEC 9: mu_k = mu_s / 1.25 by default
+    assert p.mu_k == pytest.approx(0.3 / 1.25)  # docs/model.md §9: mu_k = mu_s / 1.25 by default
     assert s.material_table()["titanium"].young_modulus == 110e9
 
 
 def test_debris_overlapping_net_rejected_by_assemble():
-    """SPEC 6 (contacts need an onset): debris overlapping the net at t = 0 is an input error,
-    raised by assemble() as a one-line ScenarioError naming the debris."""
+    """docs/model.md §6 (contacts need an onset): debris overlapping the net at t = 0 is an input
+    error, raised by assemble() as a one-line ScenarioError naming the debris."""
     s = load_scenario("capture", {"debris.0.center": [0.0, 0.0, 0.0]})
     with pytest.raises(ScenarioError) as info:
         assemble(s)
@@ -237,7 +238,7 @@ def test_round_trip_with_everything(tmp_path):
 
 
 def test_builtin_names():
-    """The four built-in scenarios of SPEC 11 ship with the package."""
+    """The four built-in scenarios of docs/model.md §11 ship with the package."""
     assert set(builtin_names()) >= {"deployment", "capture", "ground-impact", "free-flight"}
 
 

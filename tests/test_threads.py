@@ -1,4 +1,4 @@
-"""Tension-only spring-damper threads (SPEC 4, paper Eq. 3)."""
+"""Tension-only spring-damper threads (docs/model.md §4, paper Eq. 3)."""
 
 from __future__ import annotations
 
@@ -75,8 +75,8 @@ def test_tension_continuous_at_zero():
 
 
 def test_many_threads_momentum_and_superposition():
-    """SPEC 5: the thread forces of a random net of stretched and slack threads sum to zero
-    (internal forces), and each node gets the sum of its threads' forces; the dissipated
+    """docs/model.md §5: the thread forces of a random net of stretched and slack threads sum to
+    zero (internal forces), and each node gets the sum of its threads' forces; the dissipated
     power is the sum of the per-thread powers; the elastic energy sums 1/2 k (l - l0)^2 over
     stretched threads."""
     rng = np.random.default_rng(0)

@@ -4,15 +4,15 @@ Definitions (target: the first cylinder among the debris, the one the closure ev
 
 ``closed``
     The closure event occurred (``results.events["closure"]`` is not None): all four corner
-    masses came within ``Rcyl/2`` of the debris axis (SPEC 12, the paper's closure).
+    masses came within ``Rcyl/2`` of the debris axis (docs/model.md §12, the paper's closure).
 ``enclosed``
     At the end of the run the debris' centre lies inside the convex hull of the net's nodes
     (every lumped mass: the ``Ns^2`` net nodes and the four corner masses), i.e. on the inner
     side of every facet plane of :class:`scipy.spatial.ConvexHull` (``A c + b <= 0``).
 ``captured``
     ``closed and enclosed``. Closure alone is an instant: the mouth can re-open and let the
-    debris go (the paper's re-opening, SPEC 12); enclosure alone can be a net draped over the
-    top that never closed below. Both together are the outcome a capture campaign counts.
+    debris go (the paper's re-opening, docs/model.md §12); enclosure alone can be a net draped over
+    the top that never closed below. Both together are the outcome a capture campaign counts.
 ``held``
     ``captured`` and no re-opening event by the end: the stricter outcome for a net without a
     closing mechanism, whose mouth may open again after closure (the paper's capture

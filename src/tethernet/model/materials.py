@@ -1,4 +1,4 @@
-"""Materials and contact-pair properties as data (SPEC section 9, paper Tables 5 and 6).
+"""Materials and contact-pair properties as data (docs/model.md §9, paper Tables 5 and 6).
 
 A material is a density and elastic constants; a contact pair is the set of properties of the
 contact between two materials. Both are plain data: a scenario may add materials and pairs in
@@ -60,8 +60,8 @@ class ContactPair:
     bristle_damping: float
 
 
-# Table 5. The paper prints rho = 1440 for aluminium too (real aluminium: 2700); SPEC 9 keeps
-# the printed value so that the corner-mass radius check value holds.
+# Table 5. The paper prints rho = 1440 for aluminium too (real aluminium: 2700); docs/model.md §9
+# keeps the printed value so that the corner-mass radius check value holds.
 BUILTIN_MATERIALS: dict[str, Material] = {
     "kevlar": Material("kevlar", 1440.0, 70e9, 2.9e9, 0.36),
     "aluminium": Material("aluminium", 1440.0, 69e9, 25e9, 0.33),

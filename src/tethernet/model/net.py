@@ -1,4 +1,4 @@
-"""The lumped-parameter square net (SPEC 2-4, paper Eqs. 1-3 and Table 1).
+"""The lumped-parameter square net (docs/model.md §2-4, paper Eqs. 1-3 and Table 1).
 
 Arrays here are 0-based; outputs label nodes and threads with the paper's 1-based numbers
 (node ``i`` in the paper is index ``i - 1``).
@@ -101,7 +101,7 @@ def thread_topology(nodes_per_side: int) -> tuple[np.ndarray, np.ndarray]:
 
 def grid_positions(nodes_per_side: int, spacing: float, corner_offset: float) -> np.ndarray:
     """Flat net positions (z = 0) with node ``spacing`` and the corner masses at
-    ``corner_offset`` along the outward diagonals from the corner nodes (SPEC 2, 11)."""
+    ``corner_offset`` along the outward diagonals from the corner nodes (docs/model.md §2, 11)."""
     ns = nodes_per_side
     n2 = ns * ns
     idx = np.arange(n2)
@@ -122,7 +122,7 @@ def corner_signs() -> tuple[tuple[int, int], ...]:
 
 
 def build_net(cfg: NetConfig, materials: dict[str, Material]) -> Net:
-    """Build the net's constants from its configuration (SPEC 2-4, 6)."""
+    """Build the net's constants from its configuration (docs/model.md §2-4, 6)."""
     ns = cfg.nodes_per_side
     n2 = ns * ns
     node_count = n2 + 4
@@ -171,7 +171,7 @@ def stiffness_matrix(net: Net, position: np.ndarray, dims: int = 3) -> scipy.spa
 
 def lowest_natural_frequency(net: Net) -> float:
     """``omega_1`` (rad/s): the lowest non-zero natural frequency of the fully deployed net,
-    linearised about every thread straight at its unstretched length (SPEC 12).
+    linearised about every thread straight at its unstretched length (docs/model.md §12).
 
     The deployed net is flat, so out-of-plane motion has no stiffness and the in-plane
     problem ``K v = omega^2 M v`` (2N degrees of freedom) holds every non-zero mode.
@@ -219,7 +219,7 @@ def highest_natural_frequency_bound(net: Net) -> float:
 
 
 def initial_state(net: Net, cfg: NetConfig, init: InitialConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Initial positions and velocities (N, 3) per SPEC 11."""
+    """Initial positions and velocities (N, 3) per docs/model.md §11."""
     pos = grid_positions(net.nodes_per_side, init.fold * cfg.mesh_length,
                          init.fold * cfg.corner_thread_length)
     pos += np.asarray(init.center, dtype=float)

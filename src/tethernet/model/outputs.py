@@ -88,7 +88,7 @@ class Event(NamedTuple):
     description: str
 
 
-# SPEC 12; closure and re-opening are measured on the first cylinder of the scenario
+# docs/model.md §12; closure and re-opening are measured on the first cylinder of the scenario
 EVENTS: dict[str, Event] = {
     "first_contact": Event("s", "first instant a node touches a debris body"),
     "closure": Event("s", "first instant the four corner masses are all within half the "

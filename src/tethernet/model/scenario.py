@@ -62,7 +62,8 @@ FRACTION = _check(_fraction, "a number in (0, 1]")
 
 @dataclass(frozen=True)
 class NetConfig:
-    """The square net (SPEC 2-4): ``Ns`` nodes per side, mesh length, threads, corner masses."""
+    """The square net (docs/model.md §2-4): ``Ns`` nodes per side, mesh length, threads, corner
+    masses."""
 
     nodes_per_side: int = field(default=6, metadata=_check(_at_least_2, "an integer >= 2"))
     mesh_length: float = field(default=1.0, metadata=POSITIVE)  # l0, m
@@ -79,7 +80,7 @@ class NetConfig:
 
 @dataclass(frozen=True)
 class InitialConfig:
-    """Initial state (SPEC 11): the net flat in a plane parallel to X-Y.
+    """Initial state (docs/model.md §11): the net flat in a plane parallel to X-Y.
 
     ``fold`` is the fraction of the unstretched length at which every thread starts (0.5 is the
     paper's "partially closed" net, 1.0 the fully deployed one). Corner mass ``k`` (1..4) gets
@@ -115,7 +116,7 @@ class AppliedForce:
 
 @dataclass(frozen=True)
 class DebrisConfig:
-    """A static, infinitely massive body (SPEC 6).
+    """A static, infinitely massive body (docs/model.md §6).
 
     ``type = "cylinder"``: ``radius``, ``height``, ``center`` and the ``axis`` direction.
     ``type = "ground"``: the half-space below the plane through ``center`` with normal ``axis``.
@@ -131,7 +132,7 @@ class DebrisConfig:
 
 @dataclass(frozen=True)
 class ContactConfig:
-    """Contact models (SPEC 6-8)."""
+    """Contact models (docs/model.md §6-8)."""
 
     normal: Literal["linear", "hunt_crossley", "herbert_mcwhannel", "lee_wang",
                     "lankarani_nikravesh", "zhang_sharf"] = "hunt_crossley"
@@ -174,7 +175,7 @@ def _option(table: str, default, check=None):
 
 @dataclass(frozen=True)
 class IntegratorConfig:
-    """Time integration (SPEC 10).
+    """Time integration (docs/model.md §10).
 
     The options of one method family sit in its own table (:data:`OPTION_TABLES`):
     ``[integrator.dopri5]`` (``rtol``, ``atol``, ``norm``) for ``dopri5``, ``dopri5-rkc``

@@ -2,8 +2,8 @@
 
 Figures are built on :class:`matplotlib.figure.Figure` directly and written with the Agg
 renderer, so no display and no global backend switch are needed. Node numbers given by users
-are the paper's 1-based numbers (SPEC 2); arrays are 0-based, so node ``k`` is index ``k - 1``.
-Time series of a few nodes are read with :meth:`tethernet.Results.read`, never the full arrays,
+are the paper's 1-based numbers (docs/model.md §2); arrays are 0-based, so node ``k`` is index ``k -
+1``. Time series of a few nodes are read with :meth:`tethernet.Results.read`, never the full arrays,
 so that large results files are not loaded whole.
 """
 
@@ -22,7 +22,7 @@ RUN_COLORS = ("tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple", "t
 #: line styles of successive nodes that should coincide (symmetric groups)
 NODE_STYLES = (dict(ls="-", lw=2.6), dict(ls="--", lw=1.8), dict(ls="-.", lw=1.3),
                dict(ls=":", lw=1.0))
-#: capture events (SPEC 12): attribute key -> (label, colour, line style)
+#: capture events (docs/model.md §12): attribute key -> (label, colour, line style)
 EVENT_STYLES = {"first_contact": ("first contact", "tab:green", "--"),
                 "closure": ("closure", "tab:purple", "-."),
                 "reopen": ("re-opening", "tab:brown", ":")}
@@ -68,7 +68,8 @@ def finish_time_axes(axes, results=None, legend_cols: int = 1) -> None:
 
 
 def mark_events(ax, results, label: bool = True) -> None:
-    """Vertical lines at the first contact, closure and re-opening (SPEC 12), where known."""
+    """Vertical lines at the first contact, closure and re-opening (docs/model.md §12), where
+    known."""
     for key, t in results.events.items():
         if t is None:
             continue

@@ -33,10 +33,10 @@ IMPACT_MODELS = ("zhang_sharf-bristle", "herbert_mcwhannel-bristle",
                  "lankarani_nikravesh-bristle", "lee_wang-bristle", HC, LINEAR)
 
 #: Matlab integration time of the 8 s capture on the paper's 2014 laptop (i7-4712HQ), min,
-#: where the text gives it (SPEC 13): (low, high)
+#: where the text gives it (docs/model.md §13): (low, high)
 PAPER_MINUTES = {HC_NONE: (11.0, 11.0), HC: (24.0, 26.0), "lee_wang-bristle": (24.0, 26.0),
                  "lankarani_nikravesh-bristle": (55.0, 55.0)}
-#: events the paper reports (SPEC 13), s: key -> {config: (low, high)}; "*" = every model
+#: events the paper reports (docs/model.md §13), s: key -> {config: (low, high)}; "*" = every model
 PAPER_EVENTS = {
     "first_contact": {"*": (1.8, 1.8)},
     "closure": {"*": (4.7, 4.7), "lee_wang-bristle": (4.72, 4.72), LINEAR: (4.75, 4.75)},
@@ -101,7 +101,7 @@ def events_figure(rows: list[dict[str, Any]], out_path,
     markers) and the paper's values (open markers); a second panel zooms on the closure. Where
     ``sensitivity`` rows (Hunt-Crossley with friction at other tolerances and norms) are
     given, the range of each event over them is shaded on the Hunt-Crossley-with-friction
-    row: model differences smaller than that range are not meaningful (SPEC 12)."""
+    row: model differences smaller than that range are not meaningful (docs/model.md §12)."""
     height = 0.42 * len(rows) + 1.6
     fig = Figure(figsize=(11.0, height + 0.9), layout="constrained")
     ax, az = fig.subplots(1, 2, sharey=True, width_ratios=[3, 1.3])

@@ -24,7 +24,7 @@ def symmetric_groups(results, out_path, nodes=None, *, window=None):
     Parameters
     ----------
     results : tethernet.Results
-        The run (deployment, SPEC 11).
+        The run (deployment, docs/model.md §11).
     out_path : str or Path
         PNG file to write.
     nodes : list of int, optional

@@ -1,5 +1,5 @@
 """Work-energy balance against time, with the capture events marked (the paper's
-validation check of Section IV.A; SPEC 13)."""
+validation check of Section IV.A; docs/model.md §13)."""
 
 from __future__ import annotations
 

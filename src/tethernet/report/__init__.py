@@ -1,4 +1,5 @@
-"""The validation report: every number the paper reports (SPEC 13) beside ours, from fresh runs.
+"""The validation report: every number the paper reports (docs/model.md §13) beside ours, from fresh
+runs.
 
 * :mod:`.claims`: the paper's claims as data (value, source, tolerance, measure function) and
   the one function that judges them;

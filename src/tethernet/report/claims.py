@@ -1,4 +1,4 @@
-"""Every number the paper reports (SPEC 13), as data, and the one place that judges it.
+"""Every number the paper reports (docs/model.md §13), as data, and the one place that judges it.
 
 A :class:`Claim` is one line of the report's summary table: what the paper says, where it
 says it, which measure function of :mod:`tethernet.report.measure` gives our numbers, and the

@@ -103,7 +103,7 @@ def peak_order(first: dict[int, float], tie: float = 1e-3) -> str:
 
 def analytic_restitution(a: float) -> float:
     """Restitution ``e`` of a one-degree-of-freedom Hertz-type impact with ``a = lambda v0 /
-    kbar`` (SPEC 7): the root of ``ln((1 + a)/(1 - e a)) = (1 + e) a`` in (0, 1]."""
+    kbar`` (docs/model.md §7): the root of ``ln((1 + a)/(1 - e a)) = (1 + e) a`` in (0, 1]."""
     from scipy.optimize import brentq
 
     if a <= 0.0:
@@ -120,7 +120,7 @@ def analytic_restitution(a: float) -> float:
 
 def analytic_bench_restitution(model: str, alpha_c: float, v0: float,
                                damping_ratio: float) -> float:
-    """What the impact bench should give: SPEC 7's relation for the Hertz-type models (it
+    """What the impact bench should give: docs/model.md §7's relation for the Hertz-type models (it
     does not depend on ``kbar``), and ``exp(-xi pi / sqrt(1 - xi^2))`` for the linear model
     (an unclamped Kelvin-Voigt contact that ends when the penetration returns to zero)."""
     from ..kernels.laws import NORMAL_MODELS, hysteresis_lambda
@@ -307,7 +307,7 @@ def node_kind(k: int, ns: int) -> str:
     return "inner nodes"
 
 
-# ---------------------------------------------------------------- deployment (SPEC 13)
+# ---------------------------------------------------------------- deployment (docs/model.md §13)
 
 def deployment(inp: Inputs) -> dict[str, Any]:
     """The deployment's tension peaks on nodes 37, 1, 8 and 15 (the first three of each, the
@@ -330,7 +330,7 @@ def deployment(inp: Inputs) -> dict[str, Any]:
             "momentum_drift": s["momentum_drift"]}
 
 
-# ---------------------------------------------------------------- capture (SPEC 13)
+# ---------------------------------------------------------------- capture (docs/model.md §13)
 
 def first_contact(inp: Inputs) -> dict[str, Any]:
     """First contact of every model: the earliest, the mean, the spread (s) and how many."""

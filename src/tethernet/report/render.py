@@ -130,7 +130,8 @@ def _first_peak(m, o):
     d = m["deployment"]
     return (f"{ft(d['first_peak_37'])} and {ft(d['first_peak_1'])}",
             diff(d["first_peak_37"], paper_value("deployment.first_peak", "first_peak_37")),
-            verdict(o, "reproduced (the corner threads become taut at 0.3604 s, SPEC 12)"))
+            verdict(o, "reproduced (the corner threads become taut at 0.3604 s, docs/model.md "
+                       "§12)"))
 
 
 @_row("deployment.second_peak")
@@ -184,8 +185,10 @@ def _closure(m, o):
             verdict(o, "reproduced", lambda: (
                 f"**not reproduced**: {late:+.2f} s on average against the middle of the paper's "
                 "span, in every model, far beyond the integration spread "
-                f"({f(c['spread'], 2, 's')}). Open question: nothing in SPEC 9-12 explains it; "
-                "the timing of the deployment (the beta of SPEC 12, the initial corner-mass "
+                f"({f(c['spread'], 2, 's')}). Open question: nothing in docs/model.md §9-12 "
+                "explains it; "
+                "the timing of the deployment (the beta of docs/model.md §12, the initial "
+                "corner-mass "
                 "positions) is the first suspect. Between models closure differs by "
                 f"milliseconds (earliest {c['earliest_model']}, latest {c['latest_model']}; "
                 "paper: LW, linear; section 4)")))
@@ -210,7 +213,8 @@ def _reopen_with(m, o):
                 "the sensitivity runs are not in this study")
     why = (f"the tolerance / norm reruns of HC with friction alone move it by "
            f"{r['spread']:.2f} s, more than our {abs(r['friction_delay']):.2f} s difference "
-           "with and without friction: re-opening times cannot separate the models (SPEC 12; "
+           "with and without friction: re-opening times cannot separate the models (docs/model.md "
+           "§12; "
            "section 4)")
     return (*ours, verdict(o, "reproduced within the sensitivity; " + why,
                            "**not reproduced** (our order is reversed), but " + why))
@@ -299,7 +303,8 @@ def _linear_deficit(m, o):
     d = m["linear_deficit"]["deficit"]
     paper = paper_value("capture.linear_deficit", "deficit")
     return (pct(d), f"{100 * (d - paper):+.1f} points" if is_measured(d) else "-",
-            verdict(o, "reproduced (with the linear stiffness of SPEC 12: delta_max = 1.41e-4 "
+            verdict(o, "reproduced (with the linear stiffness of docs/model.md §12: delta_max = "
+                       "1.41e-4 "
                        "m)"))
 
 
@@ -381,7 +386,7 @@ def summary(m, outcomes) -> list[str]:
     rows = [[c.quantity, c.paper, *ROWS[c.id](m, outcomes[c.id])] for c in CLAIMS]
     missed = [c.quantity.split(": ", 1)[-1] for c in CLAIMS
               if outcomes[c.id] == NOT_REPRODUCED]
-    return ["## 1. Every number of SPEC 13, paper against ours\n",
+    return ["## 1. Every number of docs/model.md §13, paper against ours\n",
             table(["quantity", "paper", "ours", "difference", "reproduced? / reason"], rows),
             "",
             f"{len(missed)} of the {len(rows)} lines are not reproduced"
@@ -396,9 +401,11 @@ def header(meta: Meta) -> list[str]:
     """Title, what the report is, and how, when and where it was made."""
     out = ["# Validation against Botta, Sharf and Misra (2017)\n",
            "Every number the paper reports for its deployment and capture simulations "
-           "(`SPEC.md` section 13) beside what this simulator gives, from runs made for this "
-           "report. Nothing was tuned: the runs use the built-in scenarios (SPEC 11) with the "
-           "parameters of SPEC 9 and the choices of SPEC 12. Where the paper's number is not "
+           "(docs/model.md §13) beside what this simulator gives, from runs made for this "
+           "report. Nothing was tuned: the runs use the built-in scenarios (docs/model.md §11) "
+           "with the "
+           "parameters of docs/model.md §9 and the choices of docs/model.md §12. Where the paper's "
+           "number is not "
            "reproduced the table says so and gives the reason where one is known.\n"]
     if meta.quick:
         out.append("> **Shortened study (quick mode).** The captures stop shortly after the "
@@ -496,7 +503,8 @@ def capture(m, figs) -> list[str]:
                   for r in m["comparison"]["rows"]]),
            "\nClosure: all four corner masses within Rcyl/2 of the axis; re-opening: all four "
            "farther than Rcyl after closure; first contact: any node touches the cylinder "
-           "(SPEC 12). The node 15 peak and duration come from the contact-event log, which "
+           "(docs/model.md §12). The node 15 peak and duration come from the contact-event log, "
+           "which "
            "records every accepted step.\n",
            image(figs, "fig10b.png", "Capture events per model, ours (filled) and the paper's "
                  "(open) (paper Fig. 10(b))"),
@@ -633,7 +641,7 @@ def sensitivity(m) -> list[str]:
     if is_measured(sro):
         text += (f"Re-opening moves by {sro:.2f} s when only the tolerance or the error "
                  "norm changes, so a model-to-model difference in re-opening means "
-                 "little unless it clearly exceeds that (SPEC 12)")
+                 "little unless it clearly exceeds that (docs/model.md §12)")
         if s["reopen_excess"] is not None:
             n_over = sum(1 for _, big, _ in differences.get("reopen_s", []) if big)
             text += (f"; the {n_over} that exceed it do so by at most "
@@ -693,7 +701,7 @@ def cost(m, meta: Meta) -> list[str]:
 
 
 def checks(m, quick: bool) -> list[str]:
-    """Section 6: the ground impact against free fall, the impact bench against SPEC 7's
+    """Section 6: the ground impact against free fall, the impact bench against docs/model.md §7's
     restitution, the drag bench against Coulomb friction."""
     g, b = m["ground"], m["impact_bench"]
     out = ["## 6. Checks with an exact answer\n",
@@ -711,12 +719,12 @@ def checks(m, quick: bool) -> list[str]:
            "the corner threads). "
            + (f"{g['untouched']} nodes did not touch the ground." if g["untouched"] else
               "Every node touched the ground.") + "\n",
-           "### Single impact bench (SPEC 7)\n",
+           "### Single impact bench (docs/model.md §7)\n",
            "`tethernet.calibration.impact(model, 4.0)`: an inner node (9.048e-3 kg) hits the "
            f"aluminium plane at 4 m/s, alpha_c = {b['alpha_c']:g} s/m, no friction. "
            "Expected restitution: the root of ln((1 + a)/(1 - e a)) = (1 + e) a with "
            "a = lambda v0 / kbar for the Hertz-type models; exp(-xi pi / sqrt(1 - xi^2)) with "
-           f"xi = {b['linear_xi']:g} for the linear model (unclamped, SPEC 7).\n",
+           f"xi = {b['linear_xi']:g} for the linear model (unclamped, docs/model.md §7).\n",
            table(["model", "restitution (bench)", "analytic", "error", "1 - alpha_c v0",
                   "peak force (N)", "duration (ms)", "max penetration (m)"],
                  [[MODEL_NAMES[r["model"]], f"{r['restitution']:.5f}",
@@ -729,11 +737,12 @@ def checks(m, quick: bool) -> list[str]:
     exact = ", ".join(MODEL_NAMES[x] for x in b["at_nominal"]) or "no model"
     out.append(f"\nEvery model matches its analytic restitution to {b['worst_error']:.1g}. Only "
                f"{exact} recovers the nominal 1 - alpha_c v0; "
-               f"Hunt-Crossley gives {hcb['restitution']:.4f} (SPEC 7: 0.8329). At 4 m/s an "
+               f"Hunt-Crossley gives {hcb['restitution']:.4f} (docs/model.md §7: 0.8329). At 4 m/s "
+               f"an "
                f"inner node's Hertz impact peaks at {hcb['peak_force_N']:.0f} N (Hunt-Crossley) "
                f"in {1e3 * hcb['duration_s']:.3f} ms.\n")
     d = b["drag"]
-    out += ["### Friction check (SPEC 11, `tethernet.calibration.drag()`)\n",
+    out += ["### Friction check (docs/model.md §11, `tethernet.calibration.drag()`)\n",
             table(["quantity", "expected", "ours", "ratio"],
                   [["breakaway pull", f"mu_s F_n = {d['mu_s_Fn']:.6g} N",
                     f"{d['breakaway_force_N']:.6g} N",
@@ -753,10 +762,10 @@ def parameters(m) -> list[str]:
     if not p:
         return []
     p15, v015 = n["peak"], n["v0"]
-    out = ["## 7. Parameter study (deliberately off SPEC; used nowhere above)\n",
+    out = ["## 7. Parameter study (deliberately off the paper's parameters; used nowhere above)\n",
            "What would it take to get the paper's 1200 N at node 15's first impact? Short "
            "captures to 1.83 s, Hunt-Crossley with friction, with "
-           "`contact.net_stiffness_factor` changed (SPEC 7 default: 0.1):\n",
+           "`contact.net_stiffness_factor` changed (docs/model.md §7 default: 0.1):\n",
            table(["net_stiffness_factor", "node 15 peak (N)", "duration (ms)", "v0 (m/s)"],
                  [[f"{a:g}", f(b), ms(dd), f(v, 4)] for a, b, dd, v in p["factor"]])]
     if p["slope"] is not None:
@@ -778,7 +787,7 @@ def parameters(m) -> list[str]:
     fz = p["faces"]
     if fz:
         out.append("The paper's Table 2 contact geometry (`contact.geometry = \"faces\"`, "
-                   f"SPEC 6), capture to 2.0 s: status {fz['status']}, first contact "
+                   f"docs/model.md §6), capture to 2.0 s: status {fz['status']}, first contact "
                    f"{ft(fz['first_contact'], ' s', 4)}, {fz['at_195']} contacts at 1.95 s, at "
                    f"most {fz['most'][0]} at {ft(fz['most'][1], ' s', 4)} "
                    f"({fz['most_debris'][0]} of them node-debris): the contact geometry is not "

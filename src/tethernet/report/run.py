@@ -6,8 +6,8 @@ to, the parameter study), measures them (:mod:`tethernet.report.measure`), judge
 (:mod:`tethernet.report.claims`) and writes ``<docs>/validation.md``
 (:mod:`tethernet.report.render`) with the figures it uses copied into ``<docs>/figures/``.
 
-Nothing here tunes a parameter: every run uses the scenarios of SPEC 11 with the defaults of
-SPEC 9-12. The parameter study varies parameters on purpose, and the report says so.
+Nothing here tunes a parameter: every run uses the scenarios of docs/model.md §11 with the defaults
+of docs/model.md §9-12. The parameter study varies parameters on purpose, and the report says so.
 
     python scripts/make_validation.py          # the full study from scratch, ~5 min on 2 cores
     python -m tethernet.report --quick --docs /tmp/docs
