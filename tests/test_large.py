@@ -1,15 +1,12 @@
 """Large nets (the capture-large scenarios): the scaling code paths give the forces of the
 simple all-pairs computation, and a 21 x 21 capture obeys the conservation laws."""
 
-import math
-
 import numpy as np
 import pytest
 
 import tethernet
 from tethernet.kernels.layout import bristle_offset
-from tethernet.model.materials import effective_young_modulus
-from tethernet.model.system import assemble
+from tethernet.model.system import assemble, hertz_stiffness
 from tethernet.drivers.buffers import evaluate_rhs
 
 pytestmark = pytest.mark.slow  # large nets
@@ -34,10 +31,11 @@ def _all_pairs_contact_force(model, pos, vel):
             delta = ri + rj - dist
             ddot = -np.dot(vel[j] - vel[i], u)
             mi, mj = net.node_material[i], net.node_material[j]
-            factor = s.contact.net_stiffness_factor if (net.is_net_node[i]
-                                                        or net.is_net_node[j]) else 1.0
-            kbar = 4 / 3 * math.sqrt(ri * rj / (ri + rj)) * effective_young_modulus(
-                mats[mi], mats[mj]) * factor
+            f = s.contact.net_stiffness_factor
+            kbar = hertz_stiffness(ri * rj / (ri + rj), mats[mi], mats[mj],
+                                   f if net.is_net_node[i] else 1.0,
+                                   f if net.is_net_node[j] else 1.0,
+                                   s.contact.net_stiffness_reading)
             lam = 1.5 * pairs[tuple(sorted((mi, mj)))].alpha_c * kbar
             fn = max(0.0, kbar * delta**1.5 + lam * delta**1.5 * ddot)
             force[j] += fn * u

@@ -159,19 +159,21 @@ def test_linear_model_restitution(speed):
 def test_elastic_impact_matches_hertz_theory():
     """Hertz theory for an elastic impact (alpha_c = 0): delta_max = (5 m v^2 / (4 kbar))^(2/5),
     duration 2 (delta_max / v) sqrt(pi) Gamma(7/5) / Gamma(9/10), peak kbar delta_max^1.5,
-    restitution 1; kbar = 4/3 sqrt(R) E* times 0.1 for a net node (docs/model.md §7, Eqs. 12-13)."""
+    restitution 1; kbar = 4/3 sqrt(R) E* with the net node's Young's modulus divided by 10 in
+    E* (docs/model.md §7, Eqs. 12-13)."""
     from scipy.special import gamma
 
     from tethernet.model.materials import BUILTIN_MATERIALS as mats
-    from tethernet.model.materials import effective_young_modulus
     from tethernet.model.net import build_net
     from tethernet.model.scenario import load_scenario
 
     s = load_scenario("capture")
     net = build_net(s.net, s.material_table())
     m, radius = net.node_mass[7], net.node_radius[7]
-    kbar = 4 / 3 * math.sqrt(radius) * effective_young_modulus(mats["kevlar"],
-                                                              mats["aluminium"]) * 0.1
+    kevlar, aluminium = mats["kevlar"], mats["aluminium"]
+    estar = 1 / ((1 - kevlar.poisson_ratio ** 2) / (0.1 * kevlar.young_modulus)
+                 + (1 - aluminium.poisson_ratio ** 2) / aluminium.young_modulus)
+    kbar = 4 / 3 * math.sqrt(radius) * estar
     r = calibration.impact("hunt_crossley", 1.5, alpha_c=0.0)
     v = r["v0_m_s"]
     dmax = (5 * m * v * v / (4 * kbar)) ** 0.4
@@ -327,3 +329,34 @@ def test_zhang_sharf_root(e):
 
     hi = min(a * (1 + 1e-6), 0.5 * (a + 1 / e))
     assert g(a * (1 - 1e-6)) < 0 < g(hi)
+
+
+@pytest.mark.parametrize("reading, inner_on_al, net_net, net_corner", [
+    # E*(Kevlar/10, Al) = 7.2856e9 Pa; kbar = 4/3 sqrt(0.0114471 m) E* = 1.0393e9 N/m^1.5
+    ("young_modulus", 1.0393e9, 4.0211e9, 7.2856e9),
+    # E*(Kevlar, Al) = 3.9450e10 Pa; kbar = 0.1 x 4/3 sqrt(R) E* = 5.6277e8 N/m^1.5
+    ("kbar", 5.6277e8, 4.0211e9, 3.9450e9),
+])
+def test_net_stiffness_readings(reading, inner_on_al, net_net, net_corner):
+    """docs/model.md §7: the paper divides "the contact stiffness of the net nodes" by 10.
+    Reading "young_modulus" (the default) divides the net nodes' E inside Eq. 13: a net node
+    on aluminium 1.85x stiffer than reading "kbar", which divides kbar; two net nodes the same
+    (E* of Kevlar on Kevlar, 4.0211e10 Pa, 10x lower either way); a corner mass (aluminium, 1.0825e10
+    N/m^1.5 on the cylinder) unchanged."""
+    from tethernet.model.scenario import load_scenario
+    from tethernet.model.system import assemble
+
+    system = assemble(load_scenario(
+        "capture", {"contact.net_stiffness_reading": reading})).system
+    corner = system.corner_mass[0]
+    assert system.slot_kbar[7, 0] == pytest.approx(inner_on_al, rel=1e-4)
+    assert system.slot_kbar[corner, 0] == pytest.approx(1.0825e10, rel=1e-4)
+
+    def effective_estar(i, j):  # the node pair's E* times its stiffness factor (contact.py)
+        f = min(system.node_stiffness_factor[i], system.node_stiffness_factor[j])
+        return system.pair_estar[system.node_material[i], system.node_material[j]] * f
+
+    assert effective_estar(7, 8) == pytest.approx(net_net, rel=1e-4)
+    assert effective_estar(7, corner) == pytest.approx(net_corner, rel=1e-4)
+    assert effective_estar(corner, system.corner_mass[1]) == pytest.approx(
+        system.pair_estar[0, 0], rel=0)

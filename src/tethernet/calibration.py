@@ -21,10 +21,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .model.materials import effective_young_modulus
 from .model.net import Net, build_net
 from .model.scenario import load_scenario
-from .model.system import assemble
+from .model.system import assemble, hertz_stiffness
 
 from .runner import run_model
 
@@ -120,8 +119,9 @@ def _impact_time_scale(model, m, r, mat, is_net, speed) -> float:
     """A few times the Hertz impact duration ``2.94 (m^2 / (kbar^2 v))^(1/5)``."""
     s = _paper_scenario()
     mats = s.material_table()
-    kbar = 4.0 / 3.0 * math.sqrt(r) * effective_young_modulus(mats[mat], mats["aluminium"])
-    kbar *= s.contact.net_stiffness_factor if is_net else 1.0
+    kbar = hertz_stiffness(r, mats[mat], mats["aluminium"],
+                           s.contact.net_stiffness_factor if is_net else 1.0, 1.0,
+                           s.contact.net_stiffness_reading)
     return 6.0 * 2.94 * (m * m / (kbar * kbar * speed)) ** 0.2
 
 
@@ -143,8 +143,8 @@ def drag(friction: str = "bristle", rate: float = 0.05, duration: float | None =
     fn = m * g
     breakaway = pair.mu_s * fn / rate
     duration = 1.5 * breakaway if duration is None else duration
-    kbar = (4.0 / 3.0 * math.sqrt(r) * effective_young_modulus(mats[mat], mats["aluminium"])
-            * s0.contact.net_stiffness_factor)
+    kbar = hertz_stiffness(r, mats[mat], mats["aluminium"], s0.contact.net_stiffness_factor,
+                           1.0, s0.contact.net_stiffness_reading)
     rest_depth = (fn / kbar) ** (1.0 / 1.5)
     data: dict[str, Any] = {
         "name": "drag-bench", "duration": duration, "net": {"beta": 0.0},

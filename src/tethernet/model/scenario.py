@@ -140,6 +140,9 @@ class ContactConfig:
     self_contact: bool = True
     geometry: Literal["closest_point", "faces"] = "closest_point"
     net_stiffness_factor: float = field(default=0.1, metadata=POSITIVE)
+    # what the factor divides (docs/model.md §7): the net nodes' Young's modulus inside Eq. 13,
+    # or kbar of every contact with a net node
+    net_stiffness_reading: Literal["young_modulus", "kbar"] = "young_modulus"
     hertz_exponent: float = field(default=1.5, metadata=POSITIVE)
     linear_delta_max: float = field(default=1.41e-4, metadata=POSITIVE)  # m
     linear_damping_ratio: float = field(default=0.106, metadata=NON_NEGATIVE)

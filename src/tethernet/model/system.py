@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..kernels import geometry, laws
 from ..kernels.layout import bristle_offset, energy_offset, state_size
 from ..kernels.state import System, net_parts
-from .materials import effective_shear_modulus, effective_young_modulus, pair_key
+from .materials import Material, effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
 from .scenario import Scenario, ScenarioError
 
@@ -49,6 +49,32 @@ def _unit(v) -> np.ndarray:
 PARALLEL_THREADS_MIN = 8000
 
 
+def _stiffness_materials(a: Material, b: Material, factor_a: float, factor_b: float,
+                         reading: str) -> tuple[Material, Material]:
+    """The materials that enter Eq. 13 for bodies of stiffness factors ``factor_a``,
+    ``factor_b``: under the reading ``"young_modulus"`` each body's Young's modulus times its
+    factor; under ``"kbar"`` the materials themselves (the factor then scales ``kbar``)."""
+    if reading == "kbar":
+        return a, b
+    return (replace(a, young_modulus=a.young_modulus * factor_a),
+            replace(b, young_modulus=b.young_modulus * factor_b))
+
+
+def hertz_stiffness(radius: float, a: Material, b: Material, factor_a: float, factor_b: float,
+                    reading: str) -> float:
+    """``kbar = 4/3 sqrt(R) E*`` (Eqs. 12-15, docs/model.md §7) of a contact between bodies of
+    materials ``a`` and ``b`` (``R``: the node's radius on a debris face, ``R_eq`` for two
+    spheres) with stiffness factors ``factor_a``, ``factor_b`` (``contact.net_stiffness_factor``
+    for a net node, 1 otherwise). ``reading`` (``contact.net_stiffness_reading``):
+    ``"young_modulus"``, each body's Young's modulus times its factor inside Eq. 13;
+    ``"kbar"``, ``kbar`` times the smaller factor."""
+    estar = effective_young_modulus(*_stiffness_materials(a, b, factor_a, factor_b, reading))
+    kbar = 4.0 / 3.0 * math.sqrt(radius) * estar
+    if reading == "kbar":
+        kbar *= min(factor_a, factor_b)
+    return kbar
+
+
 def output_times(s: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stop times (samples and force-law breakpoints), which of them are samples and which
     are breakpoints."""
@@ -82,17 +108,22 @@ def assemble(s: Scenario, net: Net | None = None,
     beta = thread_damping(net, s.net)
     mode = geometry.GEOMETRY_MODES[s.contact.geometry]
 
-    node_mat_names = sorted(set(net.node_material))
-    mat_index = {m: k for k, m in enumerate(node_mat_names)}
-    node_material = np.array([mat_index[m] for m in net.node_material], dtype=np.int64)
+    reading = s.contact.net_stiffness_reading
     factor = np.where(net.is_net_node, s.contact.net_stiffness_factor, 1.0)
+    # the nodes' contact classes: a material and a stiffness factor (the node-pair tables'
+    # index, System.node_material)
+    classes = sorted(set(zip(net.node_material, factor.tolist())))
+    class_index = {c: k for k, c in enumerate(classes)}
+    node_material = np.array([class_index[c] for c in zip(net.node_material, factor.tolist())],
+                             dtype=np.int64)
 
-    nm = len(node_mat_names)
+    nm = len(classes)
     pair_estar = np.zeros((nm, nm))
     pair_alpha = np.zeros((nm, nm))
-    for a, ma in enumerate(node_mat_names):
-        for b, mb in enumerate(node_mat_names):
-            pair_estar[a, b] = effective_young_modulus(materials[ma], materials[mb])
+    for a, (ma, fa) in enumerate(classes):
+        for b, (mb, fb) in enumerate(classes):
+            pair_estar[a, b] = effective_young_modulus(*_stiffness_materials(
+                materials[ma], materials[mb], fa, fb, reading))
             p = pairs.get(pair_key(ma, mb))
             pair_alpha[a, b] = p.alpha_c if p is not None else 0.0
 
@@ -116,8 +147,7 @@ def assemble(s: Scenario, net: Net | None = None,
         for i in range(n):
             nmat = materials[net.node_material[i]]
             p = pairs[pair_key(net.node_material[i], deb.material)]
-            kbar = 4.0 / 3.0 * math.sqrt(net.node_radius[i]) * effective_young_modulus(nmat, dm)
-            kbar *= factor[i]
+            kbar = hertz_stiffness(net.node_radius[i], nmat, dm, factor[i], 1.0, reading)
             k_lin = kbar * (2.0 * s.contact.linear_delta_max / 3.0) ** (n_exp - 1.0)
             tables["kbar"][i, d] = kbar
             tables["alpha"][i, d] = p.alpha_c
@@ -142,7 +172,8 @@ def assemble(s: Scenario, net: Net | None = None,
     system = System(
         node_count=int(n), slots_per_node=slots_per_node,
         node_mass=net.node_mass.copy(), node_radius=net.node_radius.copy(),
-        node_material=node_material, node_stiffness_factor=factor.astype(float),
+        node_material=node_material,
+        node_stiffness_factor=(factor if reading == "kbar" else np.ones(n)).astype(float),
         thread_i=net.thread_i.astype(np.uint32), thread_j=net.thread_j.astype(np.uint32),
         thread_rest_length=net.thread_rest_length.copy(),
         thread_stiffness=net.thread_stiffness.copy(), beta=float(beta),

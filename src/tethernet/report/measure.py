@@ -576,15 +576,16 @@ def impact_bench(inp: Inputs) -> dict[str, Any]:
 
 
 def parameters(inp: Inputs) -> dict[str, Any]:
-    """The parameter study: node 15's peak against ``contact.net_stiffness_factor`` with the
-    power-law fit and the factor that would give the paper's peak, the impact speed that would
+    """The parameter study: node 15's first impact under both readings of the net nodes'
+    stiffness factor, its peak against ``contact.net_stiffness_factor`` with the power-law fit and the factor that would give the paper's peak, the impact speed that would
     give it at the default factor (peak ~ v0^1.2), the bench against alpha_c and its undamped
     peak, and the ``faces`` geometry's contacts; empty without a parameter study."""
     p = inp.params
     if not p:
         return {}
     target = claims.paper_value("capture.node15_peak", "peak")
-    out: dict[str, Any] = {"factor": p["factor"], "alpha": p["alpha"], "faces": p["faces"],
+    out: dict[str, Any] = {"factor": p["factor"], "readings": p["readings"],
+                           "alpha": p["alpha"], "faces": p["faces"],
                            "slope": None, "factor_for_paper": None, "speed_for_paper": None,
                            "target": target}
     fac = [(a, b) for a, b, _, _ in p["factor"] if is_measured(b)]

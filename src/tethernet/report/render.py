@@ -763,19 +763,27 @@ def parameters(m) -> list[str]:
         return []
     p15, v015 = n["peak"], n["v0"]
     out = ["## 7. Parameter study (deliberately off the paper's parameters; used nowhere above)\n",
-           "What would it take to get the paper's 1200 N at node 15's first impact? Short "
-           "captures to 1.83 s, Hunt-Crossley with friction, with "
-           "`contact.net_stiffness_factor` changed (docs/model.md §7 default: 0.1):\n",
+           "The paper divides \"the contact stiffness of the net nodes\" by 10 (docs/model.md "
+           "§7). Read as the net nodes' Young's modulus divided by 10 inside Eq. 13 "
+           "(`contact.net_stiffness_reading = \"young_modulus\"`, the default: E* of a net "
+           "node on the aluminium cylinder 5.4 times lower, kbar 1.85 times higher than the "
+           "other reading) or as kbar divided by 10 (`\"kbar\"`, this simulator's reading "
+           "until 2026-12-17). Node 15's first impact, short captures to 1.83 s, Hunt-Crossley "
+           "with friction:\n",
+           table(["net_stiffness_reading", "node 15 peak (N)", "duration (ms)", "v0 (m/s)"],
+                 [[f"`{a}`", f(b), ms(dd), f(v, 4)] for a, b, dd, v in p["readings"]]),
+           "\nAnd with `contact.net_stiffness_factor` changed under the default reading "
+           "(default 0.1):\n",
            table(["net_stiffness_factor", "node 15 peak (N)", "duration (ms)", "v0 (m/s)"],
                  [[f"{a:g}", f(b), ms(dd), f(v, 4)] for a, b, dd, v in p["factor"]])]
     if p["slope"] is not None:
         text = (f"\nThe peak grows as factor^{p['slope']:.2f} (Hertz: 0.4) and the impact "
-                f"speed does not change; 1200 N needs a factor of about "
-                f"{p['factor_for_paper']:.2f} instead of 0.1")
+                f"speed does not change; the paper's 1200 N is a factor of about "
+                f"{p['factor_for_paper']:.2f}")
         if p["speed_for_paper"] is not None:
             text += (f", or, at 0.1, an impact speed of about {p['speed_for_paper']:.2f} m/s "
                      f"instead of {v015:.2f} m/s (peak ~ v0^1.2)")
-        out.append(text + ". The paper's 1200 N is consistent with either; it gives neither.\n")
+        out.append(text + ".\n")
     out += [f"The impact bench at node 15's v0 ({f(v015, 4, 'm/s')}), Hunt-Crossley, "
             "alpha_c changed:\n",
             table(["alpha_c (s/m)", "peak force (N)", "restitution"],

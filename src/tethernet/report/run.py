@@ -120,23 +120,29 @@ def run_benches() -> dict[str, Any]:
 
 def parameter_study(node15_v0: float, study: Path, stream) -> dict[str, Any]:
     """Deliberate parameter variations (not used anywhere else in the report): node 15's
-    first-impact peak in short captures vs ``contact.net_stiffness_factor``, the impact
-    bench vs ``alpha_c``, and the number of contacts near 1.95 s in the paper's ``faces``
-    contact geometry."""
+    first impact in short captures under the other ``contact.net_stiffness_reading``
+    (``"kbar"``) and vs ``contact.net_stiffness_factor``, the impact bench vs ``alpha_c``, and
+    the number of contacts near 1.95 s in the paper's ``faces`` contact geometry."""
     from ..calibration import impact
     from ..runner import run
 
-    res: dict[str, Any] = {"factor": [], "alpha": [], "faces": None}
+    res: dict[str, Any] = {"factor": [], "readings": [], "alpha": [], "faces": None}
     base = {"duration": 1.83, "output.interval": 0.01, "output.windows": []}
-    for factor in (0.1, 0.17, 0.3, 1.0):
-        r = run("capture", overrides={**base, "contact.net_stiffness_factor": factor},
-                out=study / "parameter-study" / f"factor-{factor:g}", raise_on_failure=False,
-                force=True)
+
+    def first_impact(label: str, overrides: dict[str, Any]) -> tuple:
+        r = run("capture", overrides={**base, **overrides},
+                out=study / "parameter-study" / label, raise_on_failure=False, force=True)
         peak, dur = cmp.first_impact(r)
         c = measure.node_debris_contacts(r, NODE15)
-        res["factor"].append((factor, peak, dur, c[0]["v0"] if c else math.nan))
-        print(f"[param]   net_stiffness_factor {factor:g}: node 15 peak {peak:.4g} N",
-              file=stream, flush=True)
+        print(f"[param]   {label}: node 15 peak {peak:.4g} N", file=stream, flush=True)
+        return peak, dur, c[0]["v0"] if c else math.nan
+
+    for factor in (0.1, 0.17, 0.3, 1.0):
+        res["factor"].append((factor, *first_impact(f"factor-{factor:g}",
+                                                    {"contact.net_stiffness_factor": factor})))
+    res["readings"] = [("young_modulus", *res["factor"][0][1:]),
+                       ("kbar", *first_impact("reading-kbar",
+                                              {"contact.net_stiffness_reading": "kbar"}))]
     speed = node15_v0 if is_measured(node15_v0) else 4.0
     for alpha in (0.0, 0.05, 0.1, 0.2):
         b = impact("hunt_crossley", speed, alpha_c=alpha)
