@@ -268,7 +268,7 @@ def generate(study_dir, docs_dir="docs", deployment_dir=None, quick: bool = Fals
     meta = Meta(generated=_dt.datetime.now().strftime("%Y-%m-%d %H:%M"),
                 elapsed_s=time.perf_counter() - t_start, version=__version__,
                 revision=git_revision(), fingerprint=source_fingerprint(), machine=hardware(),
-                jobs=jobs or os.cpu_count() or 1, study=str(study), quick=quick,
+                jobs=jobs or os.cpu_count() or 1, study=_shown(study), quick=quick,
                 figures=figures, figure_warnings=st.get("figure_warnings") or [])
     m = measure.all_measurements(inp)
     text = render(m, judge(m), meta)
@@ -278,6 +278,15 @@ def generate(study_dir, docs_dir="docs", deployment_dir=None, quick: bool = Fals
     print(f"[report]  wrote {path} ({len(figures)} figures in {docs / 'figures'})", file=stream,
           flush=True)
     return path
+
+
+def _shown(folder: Path) -> str:
+    """``folder`` as the report shows it: relative to the working folder where it lies in it
+    (the report names no path of the machine that made it)."""
+    try:
+        return str(folder.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return folder.name
 
 
 def _energy_figure(hc, study: Path) -> list[Path]:
