@@ -130,6 +130,12 @@ class DebrisConfig:
     material: str = "aluminium"
 
 
+# The linear model's assessed penetration delta_max (docs/model.md §12): the largest
+# penetration of Hunt-Crossley's first impact in the paper's capture (node 15 on the top face,
+# v0 = 3.604 m/s), which depends on the net nodes' stiffness reading (kbar^-0.4).
+LINEAR_DELTA_MAX = {"young_modulus": 1.10e-4, "kbar": 1.41e-4}
+
+
 @dataclass(frozen=True)
 class ContactConfig:
     """Contact models (docs/model.md §6-8)."""
@@ -144,11 +150,17 @@ class ContactConfig:
     # or kbar of every contact with a net node
     net_stiffness_reading: Literal["young_modulus", "kbar"] = "young_modulus"
     hertz_exponent: float = field(default=1.5, metadata=POSITIVE)
-    linear_delta_max: float = field(default=1.41e-4, metadata=POSITIVE)  # m
+    # m; unset: LINEAR_DELTA_MAX of the stiffness reading
+    linear_delta_max: float | None = field(default=None, metadata=POSITIVE)
     linear_damping_ratio: float = field(default=0.106, metadata=NON_NEGATIVE)
     velocity_threshold: float = field(default=0.001, metadata=POSITIVE)  # v_d, m/s
     onset_tolerance: float = field(default=1e-4, metadata=POSITIVE)  # of the node radius
     tunnelling: Literal["error", "warn"] = "error"
+
+    def __post_init__(self):
+        if self.linear_delta_max is None:
+            object.__setattr__(self, "linear_delta_max",
+                               LINEAR_DELTA_MAX[self.net_stiffness_reading])
 
 
 class OptionTable(NamedTuple):

@@ -304,8 +304,7 @@ def _linear_deficit(m, o):
     paper = paper_value("capture.linear_deficit", "deficit")
     return (pct(d), f"{100 * (d - paper):+.1f} points" if is_measured(d) else "-",
             verdict(o, "reproduced (with the linear stiffness of docs/model.md §12: delta_max = "
-                       "1.41e-4 "
-                       "m)"))
+                       "the largest penetration of Hunt-Crossley's first impact)"))
 
 
 @_row("capture.low_restitution")
