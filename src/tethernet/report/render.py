@@ -787,8 +787,9 @@ def parameters(m) -> list[str]:
             "alpha_c changed:\n",
             table(["alpha_c (s/m)", "peak force (N)", "restitution"],
                   [[f"{a:g}", f"{b:.1f}", f"{e:.4f}"] for a, b, e in p["alpha"]]),
-            f"\nEven without damping (alpha_c = 0) the bench peaks at {p['undamped_peak']:.0f} N: "
-            "the damping coefficient cannot explain the gap. (The capture's "
+            f"\nWithout damping (alpha_c = 0) the bench peaks at {p['undamped_peak']:.0f} N: "
+            "the damping coefficient moves the peak by a few percent only, so the stiffness "
+            "reading, not alpha_c, sets it. (The capture's "
             f"{f(p15, 4, 'N')} is a little above the bench at the same speed because the "
             "threads pull node 15 onto the face during the impact.)\n"]
     fz = p["faces"]
