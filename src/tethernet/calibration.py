@@ -156,6 +156,11 @@ def drag(friction: str = "bristle", rate: float = 0.05, duration: float | None =
         "integrator": {"method": method},
         "output": {"interval": duration / 2000.0},
     }
+    if method != "semi-implicit":
+        # positions to 1e-12 m, far below the node's rest penetration (about 2e-6 m): with the
+        # default 1e-6 m the sliding node's normal force rings at +-23 % (docs/notes.md, "The
+        # net nodes' contact stiffness"), which the bench is not about
+        data["integrator"]["dopri5"] = {"atol": 1e-12}
     if bristle_atol is not None:
         data["integrator"]["bristle_atol"] = bristle_atol
     scenario = load_scenario(data)
