@@ -301,12 +301,13 @@ def test_bristle_tolerance_follows_the_contact_load(press_n):
 
 def test_bristle_tolerance_returns_to_the_floor_when_the_contact_ends():
     """A pressed node that leaves the ground: its bristle's tolerance goes back to
-    ``bristle_atol`` with the contact."""
+    ``bristle_atol`` with the contact. (At 2 m/s it leaves within 10 us; 0.1 ms later it is
+    0.17 mm up, before the 50 N press brings it back at about 0.7 ms.)"""
     model, y, mem, work, st = _pressed_node(50.0, lift_speed=2.0)
     n = model.node_count
     assert st.atol[6 * n] > 50 * model.scenario.integrator.bristle_atol
     smp = buffers.new_samples(model, 2)
-    dopri5.integrate_to(5e-3, y, model.system, mem, work, st, smp, None, None)
+    dopri5.integrate_to(1e-4, y, model.system, mem, work, st, smp, None, None)
     assert mem.slot_active[0] == 0 and y[2] > model.system.node_radius[0]
     assert np.all(st.atol[6 * n: 6 * n + 3] == model.scenario.integrator.bristle_atol)
 
