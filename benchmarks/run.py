@@ -54,6 +54,8 @@ CASES: dict[str, tuple[str, dict, bool]] = {
     "capture-hc-semi": ("capture", {"integrator.method": "semi-implicit"}, False),
     "capture-large-21-semi": ("capture-large-21", {"integrator.method": "semi-implicit"}, False),
     **{f"capture-{m}": ("capture", {"contact.normal": m}, False) for m in CAPTURE_MODELS},
+    "capture-free": ("capture-free", {}, False),
+    "capture-tumbling": ("capture-tumbling", {}, False),
 }
 
 

@@ -100,6 +100,7 @@ def model_switches(model: Model) -> tuple:
 def new_samples(model: Model, rows: int) -> Samples:
     n = model.node_count
     p = model.net.thread_count
+    d = len(model.scenario.debris)
     # the peak-hold of the thread force costs a pass over the threads per accepted step: it is
     # kept (and its buffer has columns) only where output.record asks for it
     peak = n if recorded(model.scenario, "node_thread_force_peak") else 0
@@ -111,7 +112,9 @@ def new_samples(model: Model, rows: int) -> Samples:
         contact_force=z((rows, n, 3)), friction_state=z((rows, n), np.int8),
         friction_limit=z((rows, n)), tangential_velocity=z((rows, n, 3)),
         friction_force=z((rows, n, 3)), energy=z((rows, layout.SAMPLE_ENERGY_COUNT)),
-        momentum=z((rows, 3)), contact_count=z((rows, 2), np.int64))
+        momentum=z((rows, 3)), contact_count=z((rows, 2), np.int64),
+        body_position=z((rows, d, 3)), body_orientation=z((rows, d, 4)),
+        body_velocity=z((rows, d, 3)), body_angular_velocity=z((rows, d, 3)))
 
 
 def sample_rows(model: Model) -> int:

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..kernels import layout
+from ..model.rigid import mass_of
 from ..model.system import Model
 from ..results import EVENT_DTYPE, Results, ResultsWriter, energy_total
 
@@ -143,15 +144,20 @@ def energy_balance_error(energy: np.ndarray) -> float:
 
 def momentum_drift(model: Model, momentum: np.ndarray, velocity0: np.ndarray,
                    first_contact: float) -> float | None:
-    """Max relative change of total linear momentum, or None where an external force acts
-    (gravity, applied forces, or any node-debris contact)."""
+    """Max relative change of the total linear momentum of the nodes and the free bodies, or
+    None where an external force acts (gravity, applied forces, or a contact with a fixed or
+    prescribed body), relative to the sum of every mass times its initial speed."""
     s = model.scenario
+    anchored = any(d.motion != "free" for d in s.debris)
     if any(g != 0.0 for g in s.environment.gravity) or s.applied_forces or \
-            not math.isnan(first_contact):
+            (anchored and not math.isnan(first_contact)):
         return None
     p0 = momentum[0]
+    bodies = sum(mass_of(d) * float(np.linalg.norm(d.velocity)) for d in s.debris
+                 if d.motion == "free")
     scale = max(float(np.linalg.norm(p0)),
-                float(np.sum(model.net.node_mass * np.linalg.norm(velocity0, axis=1))), 1e-300)
+                float(np.sum(model.net.node_mass * np.linalg.norm(velocity0, axis=1))) + bodies,
+                1e-300)
     return float(np.max(np.linalg.norm(momentum - p0, axis=1)) / scale)
 
 

@@ -9,6 +9,7 @@ import math
 
 from . import kernel
 
+from .bodies import FIXED, PRESCRIBED, body_motion, debris_pose, point_velocity
 from .geometry import debris_contact, debris_gap_bound
 from .laws import (FRICTION_NONE, LINEAR, bristle_force, hysteresis_lambda, normal_force,
                    tangential_law)
@@ -16,15 +17,6 @@ from .layout import (INT_NEW_A, INT_NEW_B, INT_NEW_KIND, INT_PAIR_COUNT, INT_TUN
                      INT_TUNNEL_OTHER, SCALAR_CONTACT_ENERGY, SCALAR_NEW_RATIO,
                      SCALAR_TUNNEL_DEPTH, SCALAR_TUNNEL_RATIO, slot_index)
 from .threads import add_pair_force
-
-
-@kernel(inline="always")
-def debris_pose(system, d):
-    """The pose of debris ``d`` now: its centre and axis (the ground: a point of its plane and
-    its normal). The debris are kinematic bodies fixed in the frame, so it is a constant of the
-    run."""
-    return (system.debris_center[d, 0], system.debris_center[d, 1], system.debris_center[d, 2],
-            system.debris_axis[d, 0], system.debris_axis[d, 1], system.debris_axis[d, 2])
 
 
 @kernel(inline="always")
@@ -43,21 +35,24 @@ def _note_penetration(scalars, ints, delta, radius, node, other):
 
 
 @kernel(inline="always")
-def debris_forces(pos, vel, y, dydt, bristle_at, system, mem, work, friction):
+def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, friction):
     """Normal and friction forces of every node-debris contact slot (docs/model.md §6-8): on
     node ``i``, ``F = F_n n + F_t``; on the body, ``-F`` at the contact point
     ``q = x_i - (R_i - delta) n`` (the node's closest point on the body's surface), so its
     torque about the body's centre ``c`` is ``(q - c) x (-F)`` (``work.body_force``,
-    ``work.body_torque``).
+    ``work.body_torque``). Penetration rate and tangential velocity are those of the node
+    relative to the body's point ``q``, ``v_i - (v + w x (q - c))`` (bodies.py).
 
     Writes the bristle deflection rates into ``dydt`` and the slot outputs into ``work``;
-    returns the power dissipated by these contacts (W). ``friction = False`` leaves the
+    returns the power dissipated by these contacts and the power of the prescribed bodies'
+    contact forces on the nodes, ``sum F . (v + w x (q - c))`` (external work, W). ``friction = False`` leaves the
     friction out (force, power and bristle rates; the slots' friction outputs stay unset):
     the semi-implicit stepper applies it itself (steppers/verlet.py).
     """
     n = system.node_count
     s_count = system.slots_per_node
     power = 0.0
+    driven = 0.0
     for k in range(n * s_count):
         work.slot_delta[k] = -math.inf
         work.slot_fn[k] = 0.0
@@ -68,7 +63,9 @@ def debris_forces(pos, vel, y, dydt, bristle_at, system, mem, work, friction):
         dydt[b + 2] = 0.0
     for d in range(system.debris_type.shape[0]):
         dtype = system.debris_type[d]
-        cx, cy, cz, ax, ay, az = debris_pose(system, d)
+        cx, cy, cz, ax, ay, az = debris_pose(system, d, t, y)
+        moving = system.debris_motion[d] != FIXED
+        bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y)
         rc = system.debris_radius[d]
         hh = system.debris_half_height[d]
         bfx, bfy, bfz = 0.0, 0.0, 0.0
@@ -87,6 +84,16 @@ def debris_forces(pos, vel, y, dydt, bristle_at, system, mem, work, friction):
                                                          rc, hh)
                 work.slot_delta[k] = delta
                 vx, vy, vz = vel[i, 0], vel[i, 1], vel[i, 2]
+                lever = radius - delta
+                rx = px - lever * nx - cx
+                ry = py - lever * ny - cy
+                rz = pz - lever * nz - cz
+                ux, uy, uz = 0.0, 0.0, 0.0
+                if moving and delta > -math.inf:
+                    ux, uy, uz = point_velocity(bvx, bvy, bvz, bwx, bwy, bwz, rx, ry, rz)
+                    vx -= ux
+                    vy -= uy
+                    vz -= uz
                 vn = vx * nx + vy * ny + vz * nz
                 ddot = -vn
                 work.slot_ddot[k] = ddot
@@ -157,10 +164,8 @@ def debris_forces(pos, vel, y, dydt, bristle_at, system, mem, work, friction):
                 work.force[i, 0] += fx
                 work.force[i, 1] += fy
                 work.force[i, 2] += fz
-                lever = radius - delta
-                rx = px - lever * nx - cx
-                ry = py - lever * ny - cy
-                rz = pz - lever * nz - cz
+                if system.debris_motion[d] == PRESCRIBED:
+                    driven += fx * ux + fy * uy + fz * uz
                 bfx -= fx
                 bfy -= fy
                 bfz -= fz
@@ -173,7 +178,7 @@ def debris_forces(pos, vel, y, dydt, bristle_at, system, mem, work, friction):
         work.body_torque[d, 0] = btx
         work.body_torque[d, 1] = bty
         work.body_torque[d, 2] = btz
-    return power
+    return power, driven
 
 
 @kernel(inline="always")

@@ -8,6 +8,7 @@ the face code.
 import math
 
 from . import kernel
+from .bodies import FIXED, body_motion
 
 CYLINDER = 0
 GROUND = 1
@@ -154,14 +155,23 @@ def debris_gap_bound(debris_type, px, py, pz, cx, cy, cz, ax, ay, az, rc, hh):
 
 @kernel
 def displacement_limit(y, system, fraction):
-    """Largest step for which no node moves more than ``fraction`` of its radius."""
+    """Largest step for which no node moves more than ``fraction`` of its radius relative to
+    any body: its speed plus the fastest moving body's surface speed, ``|v| + |w| r`` with
+    ``r`` the distance from the body's centre to its farthest point."""
     n = system.node_count
+    surface = 0.0
+    for d in range(system.debris_motion.shape[0]):
+        if system.debris_motion[d] != FIXED:
+            vx, vy, vz, wx, wy, wz = body_motion(system, d, 0.0, y)
+            reach = math.sqrt(system.debris_radius[d] ** 2 + system.debris_half_height[d] ** 2)
+            surface = max(surface, math.sqrt(vx * vx + vy * vy + vz * vz)
+                          + math.sqrt(wx * wx + wy * wy + wz * wz) * reach)
     h = math.inf
     for i in range(n):
         vx = y[3 * n + 3 * i]
         vy = y[3 * n + 3 * i + 1]
         vz = y[3 * n + 3 * i + 2]
-        v = math.sqrt(vx * vx + vy * vy + vz * vz)
-        if v > 0.0:
-            h = min(h, fraction * system.node_radius[i] / v)
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz) + surface
+        if speed > 0.0:
+            h = min(h, fraction * system.node_radius[i] / speed)
     return h

@@ -15,8 +15,8 @@ body blocks            :func:`body_offset`          (B, ``BODY_BLOCK``): centre 
                                                     velocity (3), angular velocity (3)
 =====================  ===========================  ==========================================
 
-No scenario has free bodies yet (``B = 0``): the fixed debris are kinematic bodies whose pose
-is a constant of the run (``System.debris_center``, ``debris_axis``).
+Each free debris has a block (bodies.py, docs/model.md §14); fixed and prescribed debris have
+none (their pose is a constant, or a law of time, of the run).
 
 The offsets are kernels (numba inlines them); Python code (the assembly, ``model/system.py``)
 calls their ``py_func``, so both compute them from one definition.

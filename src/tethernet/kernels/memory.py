@@ -18,7 +18,8 @@ from . import kernel
 
 from .laws import BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, hysteresis_lambda, tangential_law
 from .broadphase import find_contacts
-from .contact import debris_pose, find_pair, pair_hertz_stiffness
+from .bodies import debris_pose, normalise_orientations
+from .contact import find_pair, pair_hertz_stiffness
 from .layout import (ENERGY_BRISTLE_RESET, EVENT_CLOSURE, EVENT_FIRST_CONTACT, EVENT_REOPEN,
                      FAIL_OTHER, FAIL_TIME, FAIL_VALUE, FAIL_WHERE, INT_PAIR_COUNT,
                      INT_TUNNEL_NODE, INT_TUNNEL_OTHER, OK, PAIR_OVERFLOW, SCALAR_TUNNEL_DEPTH,
@@ -68,10 +69,14 @@ def update_memory(t, t_prev, y, system, mem, work, fail, atol):
 
     Returns ``(status, refresh)``: a status code (``OK``, ``TUNNELLING``, ``PAIR_OVERFLOW``;
     ``fail`` then holds time, node, other node and depth) and whether ``y`` changed in a way
-    that changes ``f(t, y)`` (so the stepper must re-evaluate its first stage).
+    that changes ``f(t, y)`` (so the stepper must re-evaluate its first stage). The free bodies'
+    quaternions are brought back to unit length first (a change at the level of the step's
+    error, which does not call for re-evaluating the first stage).
     """
     n = system.node_count
     s_count = system.slots_per_node
+    if system.body_count > 0:
+        normalise_orientations(y, system)
     bristle_at = bristle_offset(n)
     reset_at = energy_offset(n, s_count) + ENERGY_BRISTLE_RESET
     refresh = False
@@ -324,7 +329,7 @@ def _closure_events(t, y, system, mem):
     d = system.closure_debris
     if d < 0:
         return
-    cx, cy, cz, ax, ay, az = debris_pose(system, d)
+    cx, cy, cz, ax, ay, az = debris_pose(system, d, t, y)
     inside = 0
     outside = 0
     for c in range(4):

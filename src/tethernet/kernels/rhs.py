@@ -8,6 +8,7 @@ it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes ``
 
 from . import kernel
 
+from .bodies import free_body_rates
 from .contact import debris_forces, self_contact_forces
 from .layout import (ENERGY_BRISTLE_RESET, ENERGY_CONTACT_DISSIPATED, ENERGY_EXTERNAL_WORK,
                      ENERGY_THREAD_DISSIPATED, INT_PAIR_COUNT, SCALAR_CONTACT_ENERGY,
@@ -71,8 +72,13 @@ def equations_of_motion(t, y, dydt, system, mem, work, friction, split, parallel
     p_ext = external_forces(t, n, vel, system, force)
     p_contact = 0.0
     if system.debris_type.shape[0] > 0:
-        p_contact += debris_forces(pos, vel, y, dydt, bristle_offset(n), system, mem, work,
-                                   friction)
+        p_debris, p_driven = debris_forces(t, pos, vel, y, dydt, bristle_offset(n), system, mem,
+                                           work, friction)
+        p_contact += p_debris
+        if system.body_count > 0:
+            p_ext += free_body_rates(y, dydt, system, work.body_force, work.body_torque)
+        if system.driven_bodies:
+            p_ext += p_driven
     if system.self_contact:
         p_contact += self_contact_forces(pos, vel, system, mem, work)
     for i in range(n):

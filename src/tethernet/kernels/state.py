@@ -47,6 +47,16 @@ class System(NamedTuple):
     debris_half_height: np.ndarray   # (D,) m
     debris_slot_offset: np.ndarray   # (D,) int
     debris_slot_count: np.ndarray    # (D,) int
+    debris_motion: np.ndarray        # (D,) int: bodies.FIXED, FREE or PRESCRIBED
+    debris_orientation: np.ndarray   # (D, 4) the body frame's quaternion (fixed; prescribed at 0)
+    debris_block: np.ndarray         # (D,) int: where a free body's block begins in y, else -1
+    debris_mass: np.ndarray          # (D,) kg (free bodies)
+    debris_inertia: np.ndarray       # (D, 3, 3) kg m^2 about the centre, body frame (free)
+    debris_inverse_inertia: np.ndarray  # (D, 3, 3)
+    debris_velocity: np.ndarray      # (D, 3) m/s (prescribed)
+    debris_spin: np.ndarray          # (D, 3) rad/s, world frame (prescribed)
+    body_count: int                  # free bodies (blocks in y)
+    driven_bodies: int               # 1: a prescribed body does work on the net
     geometry_mode: int
     normal_model: int
     friction_model: int

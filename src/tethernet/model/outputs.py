@@ -2,8 +2,8 @@
 energy term, with its unit and meaning. The results file (``results.py``), the scenario's
 ``output.record`` check and the figures read them from here.
 
-Shapes are written with ``K`` samples, ``N`` nodes (net nodes, then the four corner masses)
-and ``P`` threads, in numpy's axis order (MATLAB's ``h5read`` returns the reverse). Nodes are
+Shapes are written with ``K`` samples, ``N`` nodes (net nodes, then the four corner masses),
+``P`` threads and ``D`` debris, in numpy's axis order (MATLAB's ``h5read`` returns the reverse). Nodes are
 numbered from 1 in every value (``body_a``, the threads' ends); arrays are indexed from 0.
 
 Plain data, standard library only: importing it loads neither numpy nor the kernels.
@@ -25,14 +25,15 @@ class EnergyTerm(NamedTuple):
 # kinetic + thread elastic + contact elastic + thread dissipated + contact dissipated
 # - external work - bristle reset work, constant in an exact solution (results.energy_total)
 ENERGY_TERMS: dict[str, EnergyTerm] = {
-    "kinetic": EnergyTerm("J", "kinetic energy of the nodes"),
+    "kinetic": EnergyTerm("J", "kinetic energy of the nodes and the free bodies"),
     "thread elastic": EnergyTerm("J", "elastic energy of the taut threads"),
     "contact elastic": EnergyTerm("J", "elastic energy of the contacts, bristles included"),
     "thread dissipated": EnergyTerm("J", "energy dissipated by the threads' damping since the "
                                          "start"),
     "contact dissipated": EnergyTerm("J", "energy dissipated by the contacts (hysteresis and "
                                           "friction) since the start"),
-    "external work": EnergyTerm("J", "work of gravity and the applied forces since the start"),
+    "external work": EnergyTerm("J", "work of gravity, the applied forces and the prescribed "
+                                     "bodies since the start"),
     "bristle reset work": EnergyTerm("J", "bristle elastic energy put in (or taken out) by the "
                                           "friction model's slip resets since the start"),
 }
@@ -74,9 +75,19 @@ SAMPLE_FIELDS: dict[str, SampleField] = {
                                   debris_only=True),
     "energy": SampleField("J", "energy terms, one column each: " + ", ".join(ENERGY_TERMS),
                           ("K", len(ENERGY_TERMS)), "f8", always=True),
-    "momentum": SampleField("kg m/s", "total linear momentum", ("K", 3), "f8", always=True),
+    "momentum": SampleField("kg m/s", "total linear momentum of the nodes and the free bodies",
+                            ("K", 3), "f8", always=True),
     "contact_count": SampleField("1", "simultaneous contacts: node-debris, node-node",
                                  ("K", 2), "i8"),
+    "body_position": SampleField("m", "each debris' centre (of mass, for a free body)",
+                                 ("K", "D", 3), "f8", debris_only=True),
+    "body_orientation": SampleField("1", "each debris' orientation quaternion (w, x, y, z), "
+                                         "body frame (z: the axis) to world",
+                                    ("K", "D", 4), "f8", debris_only=True),
+    "body_velocity": SampleField("m/s", "each debris' velocity", ("K", "D", 3), "f8",
+                                 debris_only=True),
+    "body_angular_velocity": SampleField("rad/s", "each debris' angular velocity, world frame",
+                                         ("K", "D", 3), "f8", debris_only=True),
 }
 
 

@@ -116,10 +116,19 @@ class AppliedForce:
 
 @dataclass(frozen=True)
 class DebrisConfig:
-    """A static, infinitely massive body (docs/model.md §6).
+    """A body the net can touch (docs/model.md §6, §14).
 
     ``type = "cylinder"``: ``radius``, ``height``, ``center`` and the ``axis`` direction.
     ``type = "ground"``: the half-space below the plane through ``center`` with normal ``axis``.
+
+    ``motion``: ``"fixed"`` (infinitely massive, at rest), ``"free"`` (a rigid body of
+    ``mass`` kg, or ``density`` kg/m^3 times its volume -- a solid cylinder, or with
+    ``wall_thickness`` a closed thin-walled shell -- whose inertia about its centre follows from
+    the shape unless ``inertia`` gives it, body frame with z along the axis, kg m^2; it starts
+    at ``velocity`` and ``angular_velocity``, world frame, or ``tumble_rate_deg_s`` about
+    ``tumble_axis``) or ``"prescribed"`` (kinematic: moving at ``velocity`` and spinning at
+    ``angular_velocity`` about its centre forever, whatever the net does). The ground is
+    always fixed.
     """
 
     type: Literal["cylinder", "ground"] = "cylinder"
@@ -128,6 +137,15 @@ class DebrisConfig:
     radius: float = field(default=1.0, metadata=POSITIVE)
     height: float = field(default=2.0, metadata=POSITIVE)
     material: str = "aluminium"
+    motion: Literal["fixed", "free", "prescribed"] = "fixed"
+    mass: float | None = field(default=None, metadata=POSITIVE)  # kg
+    density: float | None = field(default=None, metadata=POSITIVE)  # kg/m^3
+    wall_thickness: float | None = field(default=None, metadata=POSITIVE)  # m: a thin shell
+    inertia: list[list[float]] | None = None  # kg m^2, body frame
+    velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s
+    angular_velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # rad/s
+    tumble_rate_deg_s: float | None = None
+    tumble_axis: list[float] | None = None
 
 
 # The linear model's assessed penetration delta_max (docs/model.md §12): the largest
@@ -467,6 +485,56 @@ def _either(choices) -> str:
     return ", ".join(quoted[:-1]) + " or " + quoted[-1]
 
 
+def _check_body(k: int, d: DebrisConfig) -> None:
+    """The motion's fields of ``debris[k]``: what each motion needs, and nothing it would
+    ignore; a mass and an inertia that a body can have."""
+    where = f"debris[{k}]"
+    given = [name for name in ("mass", "density", "wall_thickness", "inertia")
+             if getattr(d, name) is not None]
+    if d.type == "ground" and d.motion != "fixed":
+        raise ScenarioError(f"{where}.motion = {d.motion!r} is not allowed for the ground: "
+                            "expected 'fixed'")
+    if d.motion != "free" and given:
+        raise ScenarioError(f"{where}.{given[0]} is not allowed with {where}.motion = "
+                            f"{d.motion!r}: only a 'free' body has a mass")
+    moving = any(v != 0.0 for v in (*d.velocity, *d.angular_velocity)) or \
+        d.tumble_rate_deg_s is not None
+    if d.motion == "fixed" and moving:
+        raise ScenarioError(f"{where}: a velocity, angular_velocity or tumble_rate_deg_s is not "
+                            f"allowed with {where}.motion = 'fixed': expected 'free' or "
+                            "'prescribed'")
+    if (d.tumble_rate_deg_s is None) != (d.tumble_axis is None):
+        raise ScenarioError(f"{where}.tumble_rate_deg_s and {where}.tumble_axis go together: "
+                            "give both or neither")
+    if d.tumble_axis is not None:
+        if any(v != 0.0 for v in d.angular_velocity):
+            raise ScenarioError(f"{where}.angular_velocity is not allowed with "
+                                f"{where}.tumble_rate_deg_s: give one of the two")
+        if len(d.tumble_axis) != 3 or not math.hypot(*d.tumble_axis) > 0.0:
+            raise ScenarioError(f"{where}.tumble_axis = {d.tumble_axis!r} is not allowed: "
+                                "expected a non-zero vector of 3 numbers")
+    if d.motion != "free":
+        return
+    if (d.mass is None) == (d.density is None):
+        raise ScenarioError(f"{where}.motion = 'free' needs its mass: give {where}.mass (kg) or "
+                            f"{where}.density (kg/m^3), one of the two")
+    if d.wall_thickness is not None and 2.0 * d.wall_thickness >= min(2.0 * d.radius, d.height):
+        raise ScenarioError(f"{where}.wall_thickness = {d.wall_thickness!r} is not allowed: "
+                            "expected a thin wall, less than the radius and half the height")
+    if d.inertia is not None:
+        import numpy as np
+
+        i = np.asarray(d.inertia, dtype=float)
+        if i.shape != (3, 3) or not np.all(np.isfinite(i)) or not np.allclose(i, i.T):
+            raise ScenarioError(f"{where}.inertia = {d.inertia!r} is not allowed: expected a "
+                                "symmetric 3 x 3 matrix (kg m^2, body frame)")
+        p = np.linalg.eigvalsh(i)
+        if p[0] <= 0.0 or p[2] > p[0] + p[1] * (1.0 + 1e-12):
+            raise ScenarioError(f"{where}.inertia = {d.inertia!r} is not allowed: its principal "
+                                f"moments {p.tolist()} must be positive and each at most the "
+                                "sum of the other two")
+
+
 def validate(s: Scenario) -> Scenario:
     """Cross-field checks: vectors, materials, contact pairs, node numbers, the method's
     options and contact, recorded datasets, windows."""
@@ -501,6 +569,9 @@ def validate(s: Scenario) -> Scenario:
     for k, d in enumerate(s.debris):
         _vector(f"debris[{k}].center", d.center)
         _vector(f"debris[{k}].axis", d.axis, unit=True)
+        _vector(f"debris[{k}].velocity", d.velocity)
+        _vector(f"debris[{k}].angular_velocity", d.angular_velocity)
+        _check_body(k, d)
         for m in sorted(bodies):
             if pair_key(m, d.material) not in pairs:
                 raise ScenarioError(f"debris[{k}].material = {d.material!r}: no contact "

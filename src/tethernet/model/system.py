@@ -7,11 +7,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..kernels import geometry, laws
-from ..kernels.layout import bristle_offset, energy_offset, state_size
+from ..kernels import bodies, geometry, laws
+from ..kernels.layout import (BODY_ANGULAR_VELOCITY, BODY_BLOCK, BODY_CENTER, BODY_ORIENTATION,
+                              BODY_VELOCITY, ENERGY_COUNT, body_offset, bristle_offset,
+                              energy_offset, state_size)
 from ..kernels.state import System, net_parts
 from .materials import Material, effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
+from .rigid import angular_velocity_of, inertia_of, mass_of, orientation_of, rotation_matrix
 from .scenario import Scenario, ScenarioError
 
 
@@ -137,6 +140,20 @@ def assemble(s: Scenario, net: Net | None = None,
     d_offset = np.concatenate([[0], np.cumsum(d_slots)[:-1]]).astype(np.int64) \
         if d_count else np.zeros(0, np.int64)
     slots_per_node = int(d_slots.sum())
+    bodies_at = body_offset.py_func(n, slots_per_node)
+    d_motion = np.array([bodies.MOTIONS[d.motion] for d in s.debris], dtype=np.int64)
+    d_orientation = np.array([orientation_of(d.axis) for d in s.debris]).reshape(d_count, 4)
+    free = [k for k, d in enumerate(s.debris) if d.motion == "free"]
+    d_block = np.full(d_count, -1, np.int64)
+    d_block[free] = bodies_at + BODY_BLOCK * np.arange(len(free), dtype=np.int64)
+    d_mass = np.array([mass_of(d) if d.motion == "free" else 0.0 for d in s.debris])
+    d_inertia = np.array([inertia_of(d) if d.motion == "free" else np.eye(3)
+                          for d in s.debris]).reshape(d_count, 3, 3)
+    prescribed = [d.motion == "prescribed" for d in s.debris]
+    d_velocity = np.array([d.velocity if p else [0.0] * 3
+                           for d, p in zip(s.debris, prescribed)], dtype=float).reshape(d_count, 3)
+    d_spin = np.array([angular_velocity_of(d) if p else np.zeros(3)
+                       for d, p in zip(s.debris, prescribed)], dtype=float).reshape(d_count, 3)
 
     shape = (n, d_count)
     tables = {k: np.zeros(shape) for k in ("kbar", "alpha", "mu_s", "mu_k", "kb", "cb", "gstar",
@@ -162,7 +179,9 @@ def assemble(s: Scenario, net: Net | None = None,
 
     m_forces = len(s.applied_forces)
     cylinders = [k for k, d in enumerate(s.debris) if d.type == "cylinder"]
-    closure = cylinders[0] if cylinders else -1
+    # closure: the corner masses about the first cylinder's axis (a net with corner masses)
+    has_corners = net.node_count == net.nodes_per_side ** 2 + 4
+    closure = cylinders[0] if cylinders and has_corners else -1
     closure_radius = s.debris[closure].radius if closure >= 0 else 0.0
 
     # self-contact candidates: pairs within (1 + skin)(R_i + R_j), refreshed as nodes move
@@ -188,7 +207,11 @@ def assemble(s: Scenario, net: Net | None = None,
         force_end=np.array([f.end for f in s.applied_forces], dtype=float),
         debris_type=d_type, debris_center=d_center, debris_axis=d_axis,
         debris_radius=d_radius, debris_half_height=d_half, debris_slot_offset=d_offset,
-        debris_slot_count=d_slots, geometry_mode=int(mode),
+        debris_slot_count=d_slots, debris_motion=d_motion, debris_orientation=d_orientation,
+        debris_block=d_block, debris_mass=d_mass, debris_inertia=d_inertia,
+        debris_inverse_inertia=np.linalg.inv(d_inertia), debris_velocity=d_velocity,
+        debris_spin=d_spin, body_count=len(free), driven_bodies=int(any(prescribed)),
+        geometry_mode=int(mode),
         normal_model=int(laws.NORMAL_MODELS[s.contact.normal]),
         friction_model=int(laws.FRICTION_MODELS[s.contact.friction]),
         self_contact=int(s.contact.self_contact), hertz_exponent=float(n_exp),
@@ -212,15 +235,22 @@ def assemble(s: Scenario, net: Net | None = None,
     pos, vel = initial_state(net, s.net, s.initial) if state is None else state
     if not allow_initial_contact:
         _check_initial_overlap(s, system, pos)
-    size = state_size(n, slots_per_node)
+    size = state_size(n, slots_per_node, len(free))
     bristle_at = bristle_offset.py_func(n)
     energy_at = energy_offset.py_func(n, slots_per_node)
     y0 = np.zeros(size)
     y0[: 3 * n] = pos.ravel()
     y0[3 * n: bristle_at] = vel.ravel()
+    for k in free:
+        d, b = s.debris[k], d_block[k]
+        y0[b + BODY_CENTER: b + BODY_CENTER + 3] = d.center
+        y0[b + BODY_ORIENTATION: b + BODY_ORIENTATION + 4] = d_orientation[k]
+        y0[b + BODY_VELOCITY: b + BODY_VELOCITY + 3] = d.velocity
+        y0[b + BODY_ANGULAR_VELOCITY: b + BODY_ANGULAR_VELOCITY + 3] = (
+            rotation_matrix(d_orientation[k]).T @ angular_velocity_of(d))
     atol = np.full(size, s.integrator.atol)
     atol[bristle_at: energy_at] = s.integrator.bristle_atol
-    atol[energy_at:] = s.integrator.energy_atol
+    atol[energy_at: energy_at + ENERGY_COUNT] = s.integrator.energy_atol
     stops, is_sample, is_break = output_times(s)
     return Model(s, net, system, y0, atol, stops, is_sample, is_break)
 

@@ -303,9 +303,10 @@ def debris_points(debris, center_hint: np.ndarray, half_size: float) -> np.ndarr
     return np.array(pts).reshape(-1, 3)
 
 
-def draw_debris(ax, debris, center_hint: np.ndarray, half_size: float) -> None:
+def draw_debris(ax, debris, center_hint: np.ndarray, half_size: float) -> list:
     """Draw the debris on a 3-D axes: a cylinder (lateral surface and caps) or a square patch
-    of ground plane of half-side ``half_size`` under ``center_hint``."""
+    of ground plane of half-side ``half_size`` under ``center_hint``; return the artists."""
+    artists = []
     for d in debris:
         c, a = np.asarray(d.center, float), unit(d.axis)
         u, v = perpendicular_basis(a)
@@ -314,16 +315,18 @@ def draw_debris(ax, debris, center_hint: np.ndarray, half_size: float) -> None:
         if d.type == "cylinder":
             s = np.array([-0.5, 0.5]) * d.height
             side = c + d.radius * ring[None, :, :] + s[:, None, None] * a  # (2, 41, 3)
-            ax.plot_surface(*np.moveaxis(side, -1, 0), color="0.55", alpha=0.35,
-                            linewidth=0, shade=True)
+            artists.append(ax.plot_surface(*np.moveaxis(side, -1, 0), color="0.55", alpha=0.35,
+                                           linewidth=0, shade=True))
             r = np.array([0.0, d.radius])
             for cap in s:
                 disk = c + cap * a + r[:, None, None] * ring[None, :, :]
-                ax.plot_surface(*np.moveaxis(disk, -1, 0), color="0.45", alpha=0.35,
-                                linewidth=0)
-                ax.plot(*(c + cap * a + d.radius * ring).T, color="0.3", lw=0.6)
+                artists.append(ax.plot_surface(*np.moveaxis(disk, -1, 0), color="0.45",
+                                               alpha=0.35, linewidth=0))
+                artists += ax.plot(*(c + cap * a + d.radius * ring).T, color="0.3", lw=0.6)
         else:
             o = center_hint - np.dot(center_hint - c, a) * a
             g = np.linspace(-half_size, half_size, 2)
             plane = o + g[:, None, None] * u + g[None, :, None] * v
-            ax.plot_surface(*np.moveaxis(plane, -1, 0), color="tan", alpha=0.3, linewidth=0)
+            artists.append(ax.plot_surface(*np.moveaxis(plane, -1, 0), color="tan", alpha=0.3,
+                                           linewidth=0))
+    return artists

@@ -42,7 +42,8 @@ import numpy as np
 
 from ..model.outputs import CONTACT_EVENT_DOC as EVENT_DOC, SAMPLE_FIELDS
 from ..plots.common import nodes_per_side
-from ._common import BLOCK_ROWS, debris_extent, debris_mesh, sample_times
+from ._common import (BLOCK_ROWS, debris_at, debris_extent, debris_mesh, moving_debris,
+                      sample_times)
 
 #: units of the net arrays (kept in the file's /net attributes; these are the fallbacks)
 NET_UNITS = {"thread_i": "1", "thread_j": "1", "node_mass": "kg", "node_radius": "m",
@@ -133,17 +134,31 @@ def export_vtk(results, out_dir, every: int = 1, name: str | None = None,
     parts = [entries]
     if debris:
         center, half = debris_extent(debris, lo, hi)
-        pts, cells, index = [], [], []
-        for n, d in enumerate(debris):
-            p, tri = debris_mesh(d, center, half)
-            cells.append(tri + sum(len(q) for q in pts))
-            pts.append(p)
-            index.append(np.full(len(tri), n, np.int32))
-        meshio.write(out / "debris.vtu",
-                     meshio.Mesh(np.vstack(pts), [("triangle", np.vstack(cells))],
-                                 cell_data={"debris": [np.concatenate(index)]}),
-                     file_format="vtu")
-        parts.append([(t, "debris.vtu") for t, _ in entries])
+
+        def write_debris(bodies, rel: str) -> None:
+            pts, cells, index = [], [], []
+            for n, d in enumerate(bodies):
+                p, tri = debris_mesh(d, center, half)
+                cells.append(tri + sum(len(q) for q in pts))
+                pts.append(p)
+                index.append(np.full(len(tri), n, np.int32))
+            meshio.write(out / rel,
+                         meshio.Mesh(np.vstack(pts), [("triangle", np.vstack(cells))],
+                                     cell_data={"debris": [np.concatenate(index)]}),
+                         file_format="vtu")
+
+        if moving_debris(results):
+            # a moving body: one file per frame, at that sample's poses
+            (out / "debris").mkdir(exist_ok=True)
+            frames = []
+            for row, (t, _) in zip(rows, entries):
+                rel = f"debris/debris_{int(row):0{width}d}.vtu"
+                write_debris(debris_at(results, int(row)), rel)
+                frames.append((t, rel))
+            parts.append(frames)
+        else:
+            write_debris(debris, "debris.vtu")
+            parts.append([(t, "debris.vtu") for t, _ in entries])
     pvd = out / f"{name or results.scenario.name}.pvd"
     pvd.write_text(_pvd(parts))
     return pvd

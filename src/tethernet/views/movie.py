@@ -24,7 +24,8 @@ from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from ..plots.common import EVENT_STYLES, debris_points, draw_debris, nodes_per_side, run_label
-from ._common import FrameReader, debris_extent, event_states, pick_rows, sample_times, scan
+from ._common import (FrameReader, debris_at, debris_extent, event_states, moving_debris,
+                      pick_rows, sample_times, scan)
 
 #: --view name -> (elevation, azimuth, projection, zoom): side looks along +Y, top down -Z
 VIEWS = {"iso": (24.0, -58.0, "persp", 1.0), "side": (0.0, -90.0, "ortho", 1.35),
@@ -80,8 +81,10 @@ class NetAnimation:
         FigureCanvasAgg(fig)
         elev, azim, proj, zoom = VIEWS[view]
         ax = fig.add_axes((0.0, 0.07, 0.86, 0.83), projection="3d", proj_type=proj)
-        if debris:
-            draw_debris(ax, debris, center, half)
+        # a moving body is drawn again at every frame (draw), a fixed one once
+        self.moving = moving_debris(results)
+        self.debris_view = (center, half)
+        self.debris_artists = draw_debris(ax, debris, center, half) if debris else []
         self.norm = Normalize(0.0, self.tension_max)
         self.threads = Line3DCollection(np.zeros((len(ti), 2, 3)), cmap=TENSION_CMAP,
                                         norm=self.norm, linewidths=1.0 if len(ti) < 2000
@@ -139,6 +142,11 @@ class NetAnimation:
         else:
             touch = np.zeros((0, 3))
         self.touching.set_data_3d(*touch.T)
+        if self.moving:
+            for artist in self.debris_artists:
+                artist.remove()
+            self.debris_artists = draw_debris(self.ax, debris_at(self.results, row),
+                                              *self.debris_view)
         t = float(self.time[row])
         self.clock.set_text(f"t = {t:7.3f} s   {len(touch):4d} nodes on the debris")
         for key, label, t_ev, reached in event_states(self.results, t):
@@ -153,7 +161,7 @@ class NetAnimation:
                         fontweight="bold" if reached else "normal")
         self.frame = i
         return [self.threads, self.net_nodes, self.corners, self.touching, self.clock,
-                *self.event_texts.values()]
+                *self.event_texts.values(), *(self.debris_artists if self.moving else [])]
 
     def frame_data(self) -> dict:
         """What the artists show now: ``node_position`` (nodes, 3) read back from the node

@@ -35,8 +35,8 @@ from pathlib import Path
 import numpy as np
 
 from ..plots.common import nodes_per_side, run_label
-from ._common import (FrameReader, debris_extent, debris_mesh, event_caption, nearest_rows,
-                      sample_times, scan)
+from ._common import (FrameReader, debris_at, debris_extent, debris_mesh, event_caption,
+                      moving_debris, nearest_rows, sample_times, scan)
 
 MAX_FRAMES = 200
 MAX_SIDE = 25
@@ -193,7 +193,14 @@ def build_figure(results, max_frames: int = MAX_FRAMES, max_side: int = MAX_SIDE
     frames, steps = [], []
     for n, row in enumerate(rows):
         data, caption = (first, caption0) if n == 0 else frame_traces(row)
-        frames.append(go.Frame(name=str(n), data=data, traces=[k0, k0 + 1, k0 + 2],
+        moved = []
+        if moving_debris(results):
+            # the debris meshes (traces 0 .. k0 - 1) at this sample's poses
+            for d in debris_at(results, int(row)):
+                pts, _ = debris_mesh(d, center, half)
+                moved.append(dict(type="mesh3d", x=pts[:, 0], y=pts[:, 1], z=pts[:, 2]))
+        frames.append(go.Frame(name=str(n), data=moved + data,
+                               traces=list(range(len(moved))) + [k0, k0 + 1, k0 + 2],
                                layout=dict(annotations=annotation(caption))))
         steps.append(dict(method="animate", label=f"{time[row]:.3f}",
                           args=[[str(n)], dict(mode="immediate", transition=dict(duration=0),

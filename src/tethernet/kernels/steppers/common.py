@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import kernel
-from ..contact import debris_pose
+from ..bodies import FREE, body_kinetic_energy, body_motion, body_pose, debris_pose
 from ..geometry import FACE_BOTTOM, FACE_GROUND, FACE_TOP, displacement_limit
 from ..layout import (ACCEPTED, ENERGY_COUNT, INT_PAIR_COUNT, OK, RHS_EVALUATIONS,
                       SAMPLE_ACCUMULATED, SAMPLE_CONTACT_ELASTIC, SAMPLE_EVALUATIONS,
@@ -71,8 +71,12 @@ class Samples(NamedTuple):
     tangential_velocity: np.ndarray  # (K, N, 3) m/s
     friction_force: np.ndarray   # (K, N, 3) N
     energy: np.ndarray           # (K, SAMPLE_ENERGY_COUNT) J, layout.SAMPLE_*
-    momentum: np.ndarray         # (K, 3) kg m/s
+    momentum: np.ndarray         # (K, 3) kg m/s, of the nodes and the free bodies
     contact_count: np.ndarray    # (K, 2) int: node-debris, node-node
+    body_position: np.ndarray    # (K, D, 3) m, each debris' centre
+    body_orientation: np.ndarray  # (K, D, 4) its quaternion (w, x, y, z), body to world
+    body_velocity: np.ndarray    # (K, D, 3) m/s
+    body_angular_velocity: np.ndarray  # (K, D, 3) rad/s, world frame
 
 
 @kernel(inline="always")
@@ -196,7 +200,7 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel):
         while d + 1 < system.debris_slot_offset.shape[0] and \
                 system.debris_slot_offset[d + 1] <= local:
             d += 1
-        _, _, _, ax, ay, az = debris_pose(system, d)
+        _, _, _, ax, ay, az = debris_pose(system, d, t, y)
         nx, ny, nz = work.slot_normal[best, 0], work.slot_normal[best, 1], work.slot_normal[best, 2]
         t1x, t1y, t1z, t2x, t2y, t2z = tangent_basis(nx, ny, nz, work.slot_face[best], ax, ay,
                                                       az)
@@ -234,6 +238,28 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel):
         py += m * vel[i, 1]
         pz += m * vel[i, 2]
     e_at = energy_offset(n, s_count)
+    for d in range(system.debris_motion.shape[0]):
+        cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y)
+        bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y)
+        smp.body_position[row, d, 0] = cx
+        smp.body_position[row, d, 1] = cy
+        smp.body_position[row, d, 2] = cz
+        smp.body_orientation[row, d, 0] = qw
+        smp.body_orientation[row, d, 1] = qx
+        smp.body_orientation[row, d, 2] = qy
+        smp.body_orientation[row, d, 3] = qz
+        smp.body_velocity[row, d, 0] = bvx
+        smp.body_velocity[row, d, 1] = bvy
+        smp.body_velocity[row, d, 2] = bvz
+        smp.body_angular_velocity[row, d, 0] = bwx
+        smp.body_angular_velocity[row, d, 1] = bwy
+        smp.body_angular_velocity[row, d, 2] = bwz
+        if system.debris_motion[d] == FREE:
+            px += system.debris_mass[d] * bvx
+            py += system.debris_mass[d] * bvy
+            pz += system.debris_mass[d] * bvz
+    if system.body_count > 0:
+        kinetic += body_kinetic_energy(y, system)
     smp.energy[row, SAMPLE_KINETIC] = kinetic
     smp.energy[row, SAMPLE_THREAD_ELASTIC] = thread_elastic_energy(
         pos, system.thread_i, system.thread_j, system.thread_rest_length,

@@ -22,7 +22,8 @@ import numpy as np
 
 from .. import kernel
 from ..geometry import debris_contact
-from ..contact import debris_pose
+from ..bodies import FREE, debris_pose, rotate, unit_quaternion
+from ..layout import BODY_CENTER, BODY_ORIENTATION
 from ..layout import (ACCEPTED, CLOCK_PREVIOUS, CLOCK_STEP, CLOCK_TIME, DONE, FAIL_OTHER,
                       FAIL_TIME, FAIL_VALUE, FAIL_WHERE, INT_NEW_A, INT_NEW_B, INT_NEW_KIND,
                       LOG_FULL, NOT_FINITE, ONSET_RETRIES, OK, PAUSED, REJECTED,
@@ -111,8 +112,23 @@ def _dense(y, k, h, theta, c):
     return y[c] + h * acc
 
 
+@kernel(inline="always")
+def _dense_pose(system, d, t, y, k, h, theta):
+    """Debris ``d``'s centre and axis at ``t + theta h``, a free body's on the dense output."""
+    if system.debris_motion[d] != FREE:
+        return debris_pose(system, d, t + theta * h, y)
+    b = system.debris_block[d]
+    o = b + BODY_ORIENTATION
+    qw, qx, qy, qz = unit_quaternion(_dense(y, k, h, theta, o), _dense(y, k, h, theta, o + 1),
+                                     _dense(y, k, h, theta, o + 2),
+                                     _dense(y, k, h, theta, o + 3))
+    ax, ay, az = rotate(qw, qx, qy, qz, 0.0, 0.0, 1.0)
+    return (_dense(y, k, h, theta, b + BODY_CENTER), _dense(y, k, h, theta, b + BODY_CENTER + 1),
+            _dense(y, k, h, theta, b + BODY_CENTER + 2), ax, ay, az)
+
+
 @kernel
-def _onset_penetration(theta, y, k, h, system, work):
+def _onset_penetration(theta, t, y, k, h, system, work):
     """Penetration of the newest contact at ``t + theta h`` on the dense output."""
     if work.ints[INT_NEW_KIND] == 1:
         i = work.ints[INT_NEW_A]
@@ -129,7 +145,7 @@ def _onset_penetration(theta, y, k, h, system, work):
     while d + 1 < system.debris_slot_offset.shape[0] and system.debris_slot_offset[d + 1] <= local:
         d += 1
     f = local - system.debris_slot_offset[d]
-    cx, cy, cz, ax, ay, az = debris_pose(system, d)
+    cx, cy, cz, ax, ay, az = _dense_pose(system, d, t, y, k, h, theta)
     delta, _, _, _, _ = debris_contact(
         system.debris_type[d], system.geometry_mode, f, _dense(y, k, h, theta, 3 * i),
         _dense(y, k, h, theta, 3 * i + 1), _dense(y, k, h, theta, 3 * i + 2),
@@ -139,7 +155,7 @@ def _onset_penetration(theta, y, k, h, system, work):
 
 
 @kernel
-def locate_onset(y, k, h, system, work):
+def locate_onset(t, y, k, h, system, work):
     """Step fraction ``theta`` at which the newest contact's penetration reaches half the
     onset tolerance, by bisection on the dense output; -1 if it cannot be bracketed."""
     if work.ints[INT_NEW_KIND] == 1:
@@ -150,13 +166,13 @@ def locate_onset(y, k, h, system, work):
     target = 0.5 * system.onset_tolerance * radius
     lo = 0.0
     hi = 1.0
-    if _onset_penetration(lo, y, k, h, system, work) >= target:
+    if _onset_penetration(lo, t, y, k, h, system, work) >= target:
         return -1.0
-    if _onset_penetration(hi, y, k, h, system, work) <= target:
+    if _onset_penetration(hi, t, y, k, h, system, work) <= target:
         return -1.0
     for _ in range(50):
         mid = 0.5 * (lo + hi)
-        if _onset_penetration(mid, y, k, h, system, work) > target:
+        if _onset_penetration(mid, t, y, k, h, system, work) > target:
             hi = mid
         else:
             lo = mid
@@ -236,7 +252,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel):
         if e <= 1.0:
             if work.scalars[SCALAR_NEW_RATIO] > system.onset_tolerance and \
                     retries < MAX_ONSET_RETRIES:
-                theta = locate_onset(base, k, h, system, work)
+                theta = locate_onset(t, base, k, h, system, work)
                 if 0.0 < theta < 1.0 and theta * h > min_step:
                     clock[CLOCK_STEP] = theta * h
                     retries += 1

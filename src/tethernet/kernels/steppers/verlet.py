@@ -61,11 +61,15 @@ import math
 from numba import prange
 
 from .. import kernel
+from ..bodies import (FIXED, FREE, apply_impulse, body_motion, debris_pose, point_velocity,
+                      unit_quaternion)
 from ..contact import pair_hertz_stiffness, pair_linear_law
 from ..laws import (FRICTION_NONE, LINEAR, STICK_MARGIN, friction_mu, hysteresis_lambda,
                     tangential_law)
-from ..layout import (ACCEPTED, CLOCK_PREVIOUS, CLOCK_TIME, DONE, ENERGY_CONTACT_DISSIPATED,
-                      ENERGY_COUNT, FAIL_OTHER, FAIL_TIME, FAIL_VALUE, FAIL_WHERE,
+from ..layout import (ACCEPTED, BODY_ANGULAR_VELOCITY, BODY_CENTER, BODY_ORIENTATION,
+                      BODY_VELOCITY, CLOCK_PREVIOUS, CLOCK_TIME, DONE, ENERGY_CONTACT_DISSIPATED,
+                      ENERGY_COUNT, ENERGY_EXTERNAL_WORK, FAIL_OTHER, FAIL_TIME, FAIL_VALUE,
+                      FAIL_WHERE,
                       INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, OK, PAUSED, RHS_EVALUATIONS,
                       bristle_offset, energy_offset, slot_index, velocity_offset)
 from ..rhs import rhs_without_friction
@@ -108,16 +112,26 @@ def contact_friction(h, m, kt, ct, sx, sy, sz, vx, vy, vz, fn, mu_s, mu_k, v_d):
 
 
 @kernel
-def friction_impulses(h, y_new, system, work):
+def friction_impulses(h, t, y_new, system, work):
     """Apply :func:`contact_friction` to every node-debris contact of ``work``'s evaluation
-    (at the step's end) to the node's velocity and bristle deflection in ``y_new``; book the
-    dissipated energy. Several contacts of one node are taken one after the other."""
+    (at the step's end, ``t``) to the node's velocity and bristle deflection in ``y_new``; book
+    the dissipated energy. Several contacts of one node are taken one after the other.
+
+    On a moving body the friction acts on the node's velocity relative to the body's point
+    ``q`` of the contact, and a free body takes the opposite impulse at ``q``
+    (``bodies.apply_impulse``); the dissipated energy is then what the kinetic energies of
+    node and body and the bristle's energy do not keep, less the work of a prescribed body's
+    impulse ``J . u`` (booked as external work)."""
     n = system.node_count
     s_count = system.slots_per_node
     bristle_at = bristle_offset(n)
     energy_at = energy_offset(n, s_count)
     dissipated = 0.0
+    driven = 0.0
     for d in range(system.debris_type.shape[0]):
+        motion = system.debris_motion[d]
+        cx, cy, cz, _, _, _ = debris_pose(system, d, t, y_new)
+        bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y_new)
         for i in range(n):
             for f in range(system.debris_slot_count[d]):
                 k = slot_index(i, s_count, system.debris_slot_offset[d], f)
@@ -136,23 +150,48 @@ def friction_impulses(h, y_new, system, work):
                 sz -= sn * nz
                 v = velocity_offset(n) + 3 * i
                 vx, vy, vz = y_new[v], y_new[v + 1], y_new[v + 2]
-                vn = vx * nx + vy * ny + vz * nz
-                vtx, vty, vtz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+                ux, uy, uz = 0.0, 0.0, 0.0
+                lever = system.node_radius[i] - delta
+                rx = y_new[3 * i] - lever * nx - cx
+                ry = y_new[3 * i + 1] - lever * ny - cy
+                rz = y_new[3 * i + 2] - lever * nz - cz
+                if motion != FIXED:
+                    ux, uy, uz = point_velocity(bvx, bvy, bvz, bwx, bwy, bwz, rx, ry, rz)
+                ax, ay, az = vx - ux, vy - uy, vz - uz
+                vn = ax * nx + ay * ny + az * nz
+                vtx, vty, vtz = ax - vn * nx, ay - vn * ny, az - vn * nz
                 m = system.node_mass[i]
                 wx, wy, wz, qx, qy, qz = contact_friction(
                     h, m, kt, ct, sx, sy, sz, vtx, vty, vtz, work.slot_fn[k],
                     system.slot_mu_s[i, d], system.slot_mu_k[i, d], system.velocity_threshold)
-                y_new[v] = vx + wx - vtx
-                y_new[v + 1] = vy + wy - vty
-                y_new[v + 2] = vz + wz - vtz
                 y_new[b] = qx
                 y_new[b + 1] = qy
                 y_new[b + 2] = qz
-                dissipated -= 0.5 * m * (wx * wx + wy * wy + wz * wz
-                                         - vtx * vtx - vty * vty - vtz * vtz)
+                if motion == FIXED:
+                    y_new[v] = vx + wx - vtx
+                    y_new[v + 1] = vy + wy - vty
+                    y_new[v + 2] = vz + wz - vtz
+                    dissipated -= 0.5 * m * (wx * wx + wy * wy + wz * wz
+                                             - vtx * vtx - vty * vty - vtz * vtz)
+                else:
+                    dvx, dvy, dvz = wx - vtx, wy - vty, wz - vtz
+                    y_new[v] = vx + dvx
+                    y_new[v + 1] = vy + dvy
+                    y_new[v + 2] = vz + dvz
+                    dissipated -= m * (vx * dvx + vy * dvy + vz * dvz
+                                       + 0.5 * (dvx * dvx + dvy * dvy + dvz * dvz))
+                    jx, jy, jz = m * dvx, m * dvy, m * dvz
+                    if motion == FREE:
+                        dissipated -= apply_impulse(y_new, system, d, -jx, -jy, -jz, rx, ry, rz)
+                    else:
+                        work_in = jx * ux + jy * uy + jz * uz
+                        dissipated += work_in
+                        driven += work_in
                 dissipated -= 0.5 * kt * (qx * qx + qy * qy + qz * qz
                                           - sx * sx - sy * sy - sz * sz)
     y_new[energy_at + ENERGY_CONTACT_DISSIPATED] += dissipated
+    if system.driven_bodies:
+        y_new[energy_at + ENERGY_EXTERNAL_WORK] += driven
 
 
 @kernel(inline="always")
@@ -331,6 +370,48 @@ def run_verlet(parallel, predict, y_new, y_cur, f, f_new, h, n):
 
 
 @kernel
+def predict_bodies(y_new, y_cur, f, h, system):
+    """V's first half for the free bodies (as :func:`verlet` for the nodes): ``c_(n+1) = c_n +
+    h v_n + h^2/2 a_n``, the predicted ``v_n + h a_n`` and ``omega_n + h omega'_n``, and
+    ``q_(n+1) = unit(q_n + h/2 q_n (x) (0, omega_n + h/2 omega'_n))``, the quaternion turned
+    at the step's mid-point angular velocity."""
+    for d in range(system.debris_motion.shape[0]):
+        if system.debris_motion[d] != FREE:
+            continue
+        b = system.debris_block[d]
+        for c in range(3):
+            v = b + BODY_VELOCITY + c
+            w = b + BODY_ANGULAR_VELOCITY + c
+            y_new[b + BODY_CENTER + c] = y_cur[b + BODY_CENTER + c] + h * (
+                y_cur[v] + 0.5 * h * f[v])
+            y_new[v] = y_cur[v] + h * f[v]
+            y_new[w] = y_cur[w] + h * f[w]
+        o = b + BODY_ORIENTATION
+        w = b + BODY_ANGULAR_VELOCITY
+        wx = y_cur[w] + 0.5 * h * f[w]
+        wy = y_cur[w + 1] + 0.5 * h * f[w + 1]
+        wz = y_cur[w + 2] + 0.5 * h * f[w + 2]
+        qw, qx, qy, qz = y_cur[o], y_cur[o + 1], y_cur[o + 2], y_cur[o + 3]
+        a = 0.5 * h
+        y_new[o], y_new[o + 1], y_new[o + 2], y_new[o + 3] = unit_quaternion(
+            qw - a * (qx * wx + qy * wy + qz * wz), qx + a * (qw * wx + qy * wz - qz * wy),
+            qy + a * (qw * wy + qz * wx - qx * wz), qz + a * (qw * wz + qx * wy - qy * wx))
+
+
+@kernel
+def correct_bodies(y_new, y_cur, f, f_new, h, system):
+    """V's second half for the free bodies: ``v_(n+1) = v_n + h/2 (a_n + a_(n+1))``, and the
+    same for ``omega``."""
+    for d in range(system.debris_motion.shape[0]):
+        if system.debris_motion[d] != FREE:
+            continue
+        b = system.debris_block[d]
+        for c in range(3):
+            for at in (b + BODY_VELOCITY + c, b + BODY_ANGULAR_VELOCITY + c):
+                y_new[at] = y_cur[at] + 0.5 * h * (f[at] + f_new[at])
+
+
+@kernel
 def _settle(y, y_cur, f_start, f_cur):
     """Leave the state in ``y`` and its rates in ``f_start`` (``st.k[0]``) where the stepper
     kept them in its other buffers (it swaps them at every step instead of copying)."""
@@ -373,6 +454,8 @@ def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel):
         h, t_new, _ = land(t, h, target)
         # V: the new positions, and the forces there at the predicted velocities
         run_verlet(parallel, True, y_new, y_cur, f, f_new, h, n)
+        if system.body_count > 0:
+            predict_bodies(y_new, y_cur, f, h, system)
         rhs_without_friction(t_new, y_new, f_new, system, mem, work, split, parallel)
         st.counters[RHS_EVALUATIONS] += 1
         status = settle_contacts(t_new, t, y_new, f_new, system, mem, work, st, True, split,
@@ -381,11 +464,13 @@ def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel):
             _settle(y, y_cur, f_start, f)
             return status
         run_verlet(parallel, False, y_new, y_cur, f, f_new, h, n)
+        if system.body_count > 0:
+            correct_bodies(y_new, y_cur, f, f_new, h, system)
         for c in range(energy_at, energy_at + ENERGY_COUNT):
             y_new[c] += 0.5 * h * (f[c] + f_new[c])
         # F, then D
         if friction:
-            friction_impulses(h, y_new, system, work)
+            friction_impulses(h, t_new, y_new, system, work)
         if split is not None:
             damp_state(h, 0.0, h, y_new, system, st, parallel)
         if not nodes_finite(y_new, n):

@@ -1,0 +1,79 @@
+"""Rigid-body data of the debris (docs/model.md §14): mass and inertia from the shape, the body
+frame's orientation, the initial angular velocity.
+
+A body's frame has its origin at the centre and its z axis along the cylinder's axis.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .scenario import DebrisConfig
+
+
+def _shell_fractions(radius: float, height: float) -> tuple[float, float]:
+    """The shares of a closed thin cylindrical shell's area in its lateral face (``2 pi R H``)
+    and in its two caps (``2 pi R^2``)."""
+    lateral, caps = 2.0 * math.pi * radius * height, 2.0 * math.pi * radius ** 2
+    return lateral / (lateral + caps), caps / (lateral + caps)
+
+
+def mass_of(d: DebrisConfig) -> float:
+    """``mass``, or ``density`` times the solid's volume ``pi R^2 H`` (or, with
+    ``wall_thickness`` t, the shell's area ``2 pi R (H + R)`` times t), kg."""
+    if d.mass is not None:
+        return d.mass
+    if d.wall_thickness is not None:
+        return d.density * 2.0 * math.pi * d.radius * (d.height + d.radius) * d.wall_thickness
+    return d.density * math.pi * d.radius ** 2 * d.height
+
+
+def inertia_of(d: DebrisConfig) -> np.ndarray:
+    """The inertia about the centre in the body frame (kg m^2): ``inertia``, or that of the
+    shape with its mass. Solid cylinder: ``Ixx = Iyy = M (3 R^2 + H^2) / 12``,
+    ``Izz = M R^2 / 2``. Closed thin shell (lateral mass ``M_l``, caps ``M_c`` in proportion to
+    their areas): ``Izz = M_l R^2 + M_c R^2 / 2``,
+    ``Ixx = Iyy = M_l (R^2 / 2 + H^2 / 12) + M_c (R^2 / 4 + H^2 / 4)``."""
+    if d.inertia is not None:
+        return np.array(d.inertia, dtype=float)
+    m, r, h = mass_of(d), d.radius, d.height
+    if d.wall_thickness is None:
+        ixx, izz = m * (3.0 * r * r + h * h) / 12.0, 0.5 * m * r * r
+    else:
+        f_lateral, f_caps = _shell_fractions(r, h)
+        ml, mc = m * f_lateral, m * f_caps
+        ixx = ml * (r * r / 2.0 + h * h / 12.0) + mc * (r * r / 4.0 + h * h / 4.0)
+        izz = ml * r * r + mc * r * r / 2.0
+    return np.diag([ixx, ixx, izz])
+
+
+def orientation_of(axis) -> np.ndarray:
+    """The unit quaternion ``(w, x, y, z)`` of the shortest rotation taking the body's z axis
+    to ``axis``."""
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    c = float(a[2])  # e_z . a
+    # (1 + e_z . a, e_z x a), with 1 + c = (ax^2 + ay^2) / (1 - c) where it cancels
+    w = 1.0 + c if c >= 0.0 else (a[0] ** 2 + a[1] ** 2) / (1.0 - c)
+    q = np.array([w, -a[1], a[0], 0.0])
+    m = np.linalg.norm(q)
+    return q / m if m > 0.0 else np.array([0.0, 1.0, 0.0, 0.0])  # z to -z: half a turn about x
+
+
+def rotation_matrix(q) -> np.ndarray:
+    """``R(q)``: body-frame vectors to world, for the unit quaternion ``(w, x, y, z)``."""
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def angular_velocity_of(d: DebrisConfig) -> np.ndarray:
+    """The world-frame angular velocity at t = 0 (rad/s): ``angular_velocity``, or
+    ``tumble_rate_deg_s`` about ``tumble_axis``."""
+    if d.tumble_rate_deg_s is None:
+        return np.asarray(d.angular_velocity, dtype=float)
+    axis = np.asarray(d.tumble_axis, dtype=float)
+    return math.radians(d.tumble_rate_deg_s) * axis / np.linalg.norm(axis)
