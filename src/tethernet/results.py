@@ -309,6 +309,29 @@ class Results:
         return out
 
 
+def moving_debris(results) -> bool:
+    """Whether any debris of the run moves (free or prescribed)."""
+    return any(d.motion != "fixed" for d in results.scenario.debris)
+
+
+def debris_at(results, row: int) -> list:
+    """The run's debris at sample ``row``: the scenario's, with each moving body's centre and
+    axis from the samples' ``body_position`` and ``body_orientation``."""
+    from dataclasses import replace
+
+    from .model.rigid import rotation_matrix
+
+    debris = list(results.scenario.debris)
+    if not moving_debris(results):
+        return debris
+    centers = results.read("body_position", row)
+    turns = results.read("body_orientation", row)
+    return [d if d.motion == "fixed" else
+            replace(d, center=[float(x) for x in centers[k]],
+                    axis=[float(x) for x in rotation_matrix(turns[k]) @ [0.0, 0.0, 1.0]])
+            for k, d in enumerate(debris)]
+
+
 def _float_or_none(v):
     if v is None or (isinstance(v, str) and v == "null"):
         return None

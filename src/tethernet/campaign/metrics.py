@@ -135,19 +135,6 @@ def target_cylinder(scenario):
     return next((d for d in scenario.debris if d.type == "cylinder"), None)
 
 
-def final_pose(results, scenario, target) -> tuple[np.ndarray, np.ndarray]:
-    """The target cylinder's centre and axis at the run's last sample: from the samples'
-    ``body_position`` and ``body_orientation`` (a free or prescribed body moves), else the
-    scenario's."""
-    from ..model.rigid import rotation_matrix
-
-    if "body_position" not in results.sample_names:
-        return np.asarray(target.center, float), np.asarray(target.axis, float)
-    k = scenario.debris.index(target)
-    q = results.read("body_orientation", -1)[k]
-    return results.read("body_position", -1)[k], rotation_matrix(q) @ [0.0, 0.0, 1.0]
-
-
 def _peak(results, name: str, block: int = 256) -> float:
     """Largest value of a sampled dataset, read in blocks of samples (large nets)."""
     if name not in results.sample_names:
@@ -177,7 +164,10 @@ def run_metrics(results) -> dict[str, Any]:
     target = target_cylinder(scenario)
     if target is not None:
         last = results.read("node_position", -1)
-        center, axis = final_pose(results, scenario, target)
+        from ..results import debris_at
+
+        posed = debris_at(results, -1)[scenario.debris.index(target)]
+        center, axis = posed.center, posed.axis
         out.update(enclosure(last, center, axis, target.radius, target.height))
         out["opening_ratio"] = opening_ratio(last[-4:], center, axis, target.radius)
     else:

@@ -31,7 +31,6 @@ class RunInterrupted(KeyboardInterrupt):
         self.path = path
 
 
-
 def event_rows(mem, start: int, stop: int) -> np.ndarray:
     rows = np.zeros(stop - start, EVENT_DTYPE)
     for name, src in (("body_a", mem.log_a), ("body_b", mem.log_b),
@@ -111,7 +110,6 @@ def flush_samples(model: Model, writer: ResultsWriter | None, st, mem, smp,
                                             if count < smp.time.shape[0] else 0.0)
 
 
-
 def summary_attrs(model: Model, st, mem, wall: float) -> dict[str, Any]:
     return {"simulated_time_s": float(st.clock[layout.CLOCK_TIME]), "wall_time_s": wall,
             "steps_accepted": int(st.counters[layout.ACCEPTED]),
@@ -161,7 +159,6 @@ def momentum_drift(model: Model, momentum: np.ndarray, velocity0: np.ndarray,
     return float(np.max(np.linalg.norm(momentum - p0, axis=1)) / scale)
 
 
-
 @contextlib.contextmanager
 def marked_failed_if_interrupted(writer: ResultsWriter):
     """Mark the results file failed (keeping what it holds) if anything interrupts the run."""
@@ -199,6 +196,5 @@ def final_attrs(model: Model, writer: ResultsWriter, st, mem, wall: float, faile
     attrs["status"] = "failed" if failed else "complete"
     attrs["message"] = message
     return attrs
-
 
 

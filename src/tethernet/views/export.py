@@ -42,8 +42,8 @@ import numpy as np
 
 from ..model.outputs import CONTACT_EVENT_DOC as EVENT_DOC, SAMPLE_FIELDS
 from ..plots.common import nodes_per_side
-from ._common import (BLOCK_ROWS, debris_at, debris_extent, debris_mesh, moving_debris,
-                      sample_times)
+from ..results import debris_at, moving_debris
+from ._common import BLOCK_ROWS, debris_extent, debris_mesh, sample_times
 
 #: units of the net arrays (kept in the file's /net attributes; these are the fallbacks)
 NET_UNITS = {"thread_i": "1", "thread_j": "1", "node_mass": "kg", "node_radius": "m",

@@ -24,8 +24,8 @@ from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from ..plots.common import EVENT_STYLES, debris_points, draw_debris, nodes_per_side, run_label
-from ._common import (FrameReader, debris_at, debris_extent, event_states, moving_debris,
-                      pick_rows, sample_times, scan)
+from ..results import debris_at, moving_debris
+from ._common import FrameReader, debris_extent, event_states, pick_rows, sample_times, scan
 
 #: --view name -> (elevation, azimuth, projection, zoom): side looks along +Y, top down -Z
 VIEWS = {"iso": (24.0, -58.0, "persp", 1.0), "side": (0.0, -90.0, "ortho", 1.35),

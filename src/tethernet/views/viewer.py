@@ -35,8 +35,9 @@ from pathlib import Path
 import numpy as np
 
 from ..plots.common import nodes_per_side, run_label
-from ._common import (FrameReader, debris_at, debris_extent, debris_mesh, event_caption,
-                      moving_debris, nearest_rows, sample_times, scan)
+from ..results import debris_at, moving_debris
+from ._common import (FrameReader, debris_extent, debris_mesh, event_caption, nearest_rows,
+                      sample_times, scan)
 
 MAX_FRAMES = 200
 MAX_SIDE = 25
