@@ -17,12 +17,12 @@ import argparse
 import json
 import time
 
+import numpy as np
+
 from tethernet.drivers import buffers
 from tethernet.kernels import layout
 from tethernet.kernels.memory import active_contact_count
 from tethernet.kernels.steppers import drive
-from tethernet.kernels.steppers.dopri5 import integrate_to
-from tethernet.kernels.steppers.verlet import integrate_fixed
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
 
@@ -58,7 +58,9 @@ def main(argv: list[str] | None = None) -> int:
     smp = buffers.new_samples(model, 1)
     y = model.y0.copy()
     fixed, split, parallel = buffers.model_switches(model)
-    status = drive.start(y, model.system, mem, work, st, fixed, split, parallel)
+    stop, no_sample, index = np.zeros(1), np.zeros(1, dtype=bool), np.zeros(1, dtype=np.int64)
+    status = drive.advance(True, stop, no_sample, index, y, model.system, mem, work, st, smp,
+                           fixed, split, parallel)  # starts at t = 0: the rates, the contacts
     print(f"{args.scenario}: {n} nodes, {model.net.thread_count} threads, "
           f"method {model.scenario.integrator.method}")
     print(f"{'t (s)':>7} {'accepted/s':>11} {'rejected/s':>11} {'snaps/s':>9} "
@@ -69,12 +71,10 @@ def main(argv: list[str] | None = None) -> int:
     wall0 = time.perf_counter()
     while status >= 0 and t < end - 1e-12:
         t = min(end, t + args.interval)
+        stop[0], index[0] = t, 0
         while True:  # a full contact-event log returns early: count it, empty it, go on
-            if fixed is None:
-                status = integrate_to(t, y, model.system, mem, work, st, smp, split, parallel)
-            else:
-                status = integrate_fixed(t, y, model.system, mem, work, st, smp, split,
-                                         parallel)
+            status = drive.advance(False, stop, no_sample, index, y, model.system, mem, work, st, smp,
+                                   fixed, split, parallel)
             contacts += int(mem.log_count[0])  # contacts that ended
             mem.log_count[0] = 0
             if status != layout.LOG_FULL:
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         dt = args.interval
         print(f"{t:7.2f} {d[layout.ACCEPTED] / dt:11.0f} {d[layout.REJECTED] / dt:11.0f} "
               f"{d[layout.THREAD_SNAPS] / dt:9.0f} {d[layout.ONSET_RETRIES]:11d} "
-              f"{contacts + int(active_contact_count(model.system, mem)):9d} "
+              f"{contacts + int(active_contact_count.py_func(model.system, mem)):9d} "
               f"{time.perf_counter() - wall0:9.1f}", flush=True)
     if status < 0:
         print(f"integration failed (status {status}) at t = {st.fail[layout.FAIL_TIME]:.6g} s")

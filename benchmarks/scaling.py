@@ -21,8 +21,8 @@ import numpy as np
 
 import tethernet
 from tethernet.kernels import kernel
-from tethernet.kernels.memory import find_candidates
 from tethernet.kernels.rhs import rhs
+from tethernet.kernels.steppers import drive
 from tethernet.model.net import highest_natural_frequency_bound
 from tethernet.model.system import assemble
 from tethernet.drivers.buffers import model_switches, new_memory_and_work
@@ -31,20 +31,19 @@ from tethernet.drivers.compiled import compile_kernels
 CASES = {6: "capture", 21: "capture-large-21", 41: "capture-large-41", 81: "capture-large"}
 
 
-@kernel
+@kernel(entry=True)
 def _evaluate(t, y, dydt, system, mem, work, reps, split, parallel):
     for _ in range(reps):
-        rhs(t, y, dydt, system, mem, work, split, parallel)
+        rhs(t, y, dydt, system, mem, work, None, split, parallel)
 
 
 def rhs_cost(model, y) -> float:
     """Seconds per right-hand-side evaluation at state ``y`` (empty contact memory)."""
     sys = model.system
     mem, work = new_memory_and_work(model, 16)
-    if sys.self_contact:
-        find_candidates(y, sys, mem, work)
     dydt = np.zeros_like(y)
     _, split, parallel = model_switches(model)
+    drive.evaluate(0.0, y, dydt, sys, mem, work, split, parallel)  # finds the candidates
     _evaluate(0.0, y, dydt, sys, mem, work, 2, split, parallel)
     reps = max(20, int(2e5 / model.node_count))
     t0 = time.perf_counter()

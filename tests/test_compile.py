@@ -121,7 +121,7 @@ def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     assert p.stderr.startswith("compiling the dopri5 kernels once")
     (folder,) = (tmp_path / "cache").glob("kernels-*")
     cached = {f.name.split("-")[0] for f in folder.glob("*.nbi")}
-    assert {"drive.advance", "dopri5.integrate_to", "rhs.rhs"} <= cached
+    assert {"drive.advance", "rhs.rhs"} <= cached
     unused = {name for name in cached if name.startswith(("verlet.", "rkc."))
               or "parallel" in name}
     assert not unused
@@ -202,3 +202,30 @@ def test_a_signal_stops_the_run_at_once_and_keeps_its_samples(tmp_path, sig):
     assert 0.0 < r.time[-1] < 8.0
     assert r.summary["simulated_time_s"] >= r.time[-1]
     assert len(r.time) == len(r.node_position) == len(r.energy)
+
+
+def test_kernels_that_take_the_model_tuples_are_entries_or_internal():
+    """The Python-callable kernels that take the model's state tuples are exactly the entries
+    of steppers/drive.py; every other such kernel has no Python wrapper and, called from
+    Python, raises a TypeError that says so (numba itself would crash)."""
+    import importlib
+    import pkgutil
+
+    import numpy as np
+    from numba.core.registry import CPUDispatcher
+
+    import tethernet.kernels as kernels
+    from tethernet.kernels import MODEL_TUPLES
+    from tethernet.kernels.rhs import rhs
+
+    entries, internal = set(), set()
+    for info in pkgutil.walk_packages(kernels.__path__, "tethernet.kernels."):
+        for name, obj in vars(importlib.import_module(info.name)).items():
+            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == info.name:
+                code = obj.py_func.__code__
+                if MODEL_TUPLES & set(code.co_varnames[:code.co_argcount]):
+                    (internal if type(obj) is not CPUDispatcher else entries).add(name)
+    assert entries == {"advance", "evaluate", "sample"}
+    assert {"rhs", "update_memory", "integrate_to", "record_sample"} <= internal
+    with pytest.raises(TypeError, match="compiled code only"):
+        rhs(0.0, np.zeros(3), np.zeros(3), None, None, None, None, None, None)

@@ -12,7 +12,7 @@ import tethernet
 from tethernet import calibration, runner
 from tethernet.drivers import buffers
 from tethernet.kernels import layout
-from tethernet.kernels.steppers import drive, dopri5
+from tethernet.kernels.steppers import drive
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
 
@@ -269,8 +269,17 @@ def _pressed_node(press_n: float, lift_speed: float = 0.0):
     mem, work = buffers.new_memory_and_work(model)
     st = buffers.new_stepper(model)
     y = model.y0.copy()
-    assert drive.start(y, model.system, mem, work, st, None, None, None) == layout.DONE
+    _integrate_to(0.0, model, y, mem, work, st, buffers.new_samples(model, 2), begin=True)
     return model, y, mem, work, st
+
+
+def _integrate_to(target, model, y, mem, work, st, smp, begin=False):
+    """Step the dopri5 stepper to ``target`` (one stop, no sample); ``begin``: start it
+    first (rates, contacts and first step at ``y``)."""
+    status = drive.advance(begin, np.array([target]), np.array([False]),
+                           np.zeros(1, dtype=np.int64), y, model.system, mem, work, st, smp,
+                           None, None, None)
+    assert status == layout.DONE
 
 
 @pytest.mark.parametrize("press_n", [0.0, 50.0])
@@ -282,7 +291,7 @@ def test_bristle_tolerance_follows_the_contact_load(press_n):
     50 N gets 1e-4 * 0.19 * 50 N / 1.05e8 N/m ~ 9e-12 m."""
     model, y, mem, work, st = _pressed_node(press_n)
     smp = buffers.new_samples(model, 2)
-    dopri5.integrate_to(2e-3, y, model.system, mem, work, st, smp, None, None)
+    _integrate_to(2e-3, model, y, mem, work, st, smp)
     n = model.node_count
     bristle = slice(6 * n, 6 * n + 3)
     fn = work.slot_fn[0]
@@ -307,7 +316,7 @@ def test_bristle_tolerance_returns_to_the_floor_when_the_contact_ends():
     n = model.node_count
     assert st.atol[6 * n] > 50 * model.scenario.integrator.bristle_atol
     smp = buffers.new_samples(model, 2)
-    dopri5.integrate_to(1e-4, y, model.system, mem, work, st, smp, None, None)
+    _integrate_to(1e-4, model, y, mem, work, st, smp)
     assert mem.slot_active[0] == 0 and y[2] > model.system.node_radius[0]
     assert np.all(st.atol[6 * n: 6 * n + 3] == model.scenario.integrator.bristle_atol)
 

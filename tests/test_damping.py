@@ -10,6 +10,7 @@ import pytest
 from numpy.polynomial import chebyshev
 
 import tethernet
+from tethernet.kernels import kernel
 from tethernet.kernels.steppers import rkc as damping
 from tethernet.kernels.layout import energy_offset
 from tethernet.kernels.state import net_parts, new_damping
@@ -18,6 +19,23 @@ from tethernet.model.system import assemble
 from tethernet.drivers.buffers import new_stepper
 
 pytestmark = pytest.mark.slow  # the dopri5-rkc damping sub-flow: its own compilation and whole runs
+
+
+# entries for the tests: the sub-flow's kernels take the model's tuples, so they have no
+# Python wrapper of their own (tethernet.kernels.kernel)
+@kernel(entry=True)
+def damping_substep(tail, head, ended, y, energy_at, system, damp, parallel):
+    return damping.damping_substep(tail, head, ended, y, energy_at, system, damp, parallel)
+
+
+@kernel(entry=True)
+def run_prepare(parallel, tail, head, ended, pos, system, damp):
+    return damping.run_prepare(parallel, tail, head, ended, pos, system, damp)
+
+
+@kernel(entry=True)
+def run_stage(parallel, first, system, damp, a, b, h, keep, mu, nu, mut, gam):
+    damping.run_stage(parallel, first, system, damp, a, b, h, keep, mu, nu, mut, gam)
 
 
 def _stability_polynomial(s, z):
@@ -57,7 +75,7 @@ def _scratch(sys):
 
 def _substep(sys, y, tau, parallel=None):
     n = sys.node_count
-    return damping.damping_substep(0.0, tau, 0.0, y, energy_offset.py_func(n, sys.slots_per_node), sys,
+    return damping_substep(0.0, tau, 0.0, y, energy_offset.py_func(n, sys.slots_per_node), sys,
                                    _scratch(sys), parallel)
 
 
@@ -215,7 +233,7 @@ def test_parts_give_the_forces_of_all_threads_at_once():
     scale = np.abs(expected).max()
     for parallel in (None, True):
         scratch = _scratch(sys)
-        rows, _ = damping.run_prepare(parallel, 0.0, 1e-6, 0.0, pos, sys, scratch)
+        rows, _ = run_prepare(parallel, 0.0, 1e-6, 0.0, pos, sys, scratch)
         assert rows >= np.count_nonzero(stretch > 0)
         numbers = np.concatenate([
             np.arange(damping._first_number(k, n), damping._first_number(k, n) + count)
@@ -223,7 +241,7 @@ def test_parts_give_the_forces_of_all_threads_at_once():
         nodes = scratch.node[numbers]
         np.testing.assert_array_equal(np.sort(nodes), np.flatnonzero(pulled))
         scratch.buf[0, numbers] = vel[nodes]
-        damping.run_stage(parallel, True, sys, scratch, 3, 4, 1e-6, 0.0, 0.0, 0.0, 1.0, 0.0)
+        run_stage(parallel, True, sys, scratch, 3, 4, 1e-6, 0.0, 0.0, 0.0, 1.0, 0.0)
         np.testing.assert_allclose(scratch.buf[1, numbers], expected[nodes], rtol=0,
                                    atol=1e-12 * scale)
         np.testing.assert_array_equal(np.abs(expected[~pulled]), 0.0)

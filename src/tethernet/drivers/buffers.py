@@ -9,8 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from ..kernels import layout
-from ..kernels.memory import find_candidates
-from ..kernels.rhs import rhs
 from ..kernels.state import new_damping, new_memory, new_work
 from ..kernels.steppers import drive
 from ..kernels.steppers.common import NORM_MAX, NORM_RMS, Samples, Settings, Stepper
@@ -145,10 +143,9 @@ def evaluate_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
     """``f(t, y)`` with empty contact memory (for tests and the scipy reference)."""
     mem, work = new_memory_and_work(model, 16)
     dydt = np.zeros_like(y)
-    if model.system.self_contact and not find_candidates(y, model.system, mem, work):
-        raise IntegrationError(f"more than {len(mem.candidate_i)} self-contact candidate pairs")
     _, split, parallel = model_switches(model)
-    rhs(t, y, dydt, model.system, mem, work, split, parallel)
+    if not drive.evaluate(t, y, dydt, model.system, mem, work, split, parallel):
+        raise IntegrationError(f"more than {len(mem.candidate_i)} self-contact candidate pairs")
     return dydt
 
 

@@ -148,17 +148,20 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
     smp = new_samples(model, sample_rows(model))
     y = model.y0.copy()
     stop_index = np.zeros(1, np.int64)
-    status = steppers.start(y, model.system, mem, work, st, fixed, split, parallel)
     t_wall = time.perf_counter()
     flushed = t_wall
     budget = 256
     signum = 0
+    status = layout.PAUSED
+    begin = True
     with _signals_noted() as caught:
         while status >= 0:
             st.pause_at[0] = st.counters[layout.ACCEPTED] + budget
             t_call = time.perf_counter()
-            status = steppers.advance(model.stop_time, model.stop_is_sample, stop_index, y,
-                                   model.system, mem, work, st, smp, fixed, split, parallel)
+            status = steppers.advance(begin, model.stop_time, model.stop_is_sample, stop_index,
+                                      y, model.system, mem, work, st, smp, fixed, split,
+                                      parallel)
+            begin = False
             now = time.perf_counter()
             if status == layout.PAUSED:
                 # aim the next pause at PAUSE_INTERVAL_S, changing the budget tenfold at most
@@ -168,7 +171,7 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
                 flush_samples(model, writer, st, mem, smp, now - t_wall)
                 flushed = now
             if status == layout.LOG_FULL and \
-                    active_contact_count(model.system, mem) + 1 > len(mem.log_a):
+                    active_contact_count.py_func(model.system, mem) + 1 > len(mem.log_a):
                 mem = grow_log(mem, 2 * len(mem.log_a))
             if progress is not None:
                 progress(float(st.clock[layout.CLOCK_TIME]))

@@ -34,8 +34,7 @@ import numpy as np
 from scipy.integrate import RK45
 
 from ..kernels import layout, threads
-from ..kernels.rhs import rhs
-from ..kernels.steppers.common import record_sample
+from ..kernels.steppers import drive
 from ..model.system import Model
 from ..results import Results
 from .buffers import (model_switches, new_memory_and_work, new_samples, new_stepper,
@@ -68,15 +67,15 @@ def run_scipy(model: Model, path: str | Path, progress=None, raise_on_failure: b
 
     def fun(t, y):
         dydt = np.empty_like(y)
-        rhs(t, y, dydt, system, mem, work, split, parallel)
+        drive.evaluate(t, y, dydt, system, mem, work, split, parallel)
         return dydt
 
     def flush():
         flush_samples(model, writer, st, mem, smp, time.perf_counter() - t_wall)
 
     def sample(t, y):
-        record_sample(t, np.ascontiguousarray(y, dtype=np.float64), system, mem, work, st, smp,
-                      split, parallel)
+        drive.sample(t, np.ascontiguousarray(y, dtype=np.float64), system, mem, work, st, smp,
+                     split, parallel)
         if smp.count[0] >= rows:
             flush()
 

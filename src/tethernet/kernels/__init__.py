@@ -115,6 +115,7 @@ def _function_cache_class():
     class KernelLocator(_CacheLocator):
         def __init__(self, py_func):
             self._lineno = py_func.__code__.co_firstlineno
+            self._py_file = py_func.__code__.co_filename  # numba's warnings name it
 
         def ensure_cache_path(self):
             os.makedirs(CACHE.path, exist_ok=True)
@@ -141,7 +142,28 @@ def _function_cache_class():
     return KernelFunctionCache
 
 
-def kernel(fn=None, **options):
+@functools.cache
+def _internal_dispatcher_class():
+    """numba's dispatcher for a kernel called from compiled code only: called from Python
+    (where, without a wrapper, numba would crash) it raises a TypeError that says so."""
+    from numba.core.registry import CPUDispatcher
+
+    class InternalKernel(CPUDispatcher):
+        def __call__(self, *args, **kwargs):
+            raise TypeError(
+                f"{self.py_func.__module__}.{self.py_func.__qualname__} takes the model's "
+                "state tuples and is called from compiled code only (it has no Python "
+                "wrapper); call an entry of tethernet.kernels.steppers.drive, or its .py_func")
+
+    return InternalKernel
+
+
+# the parameter names of the model's state tuples (System, Memory, Work, Stepper, Samples,
+# Damping): a kernel that takes one is called from compiled code only, unless it is an entry
+MODEL_TUPLES = frozenset({"system", "mem", "work", "st", "smp", "damp"})
+
+
+def kernel(fn=None, *, entry: bool = False, **options):
     """``numba.njit`` with the project's settings: cached on disk in :data:`CACHE`, no
     fastmath (results are reproducible), and without numba's reference counting
     (``_nrt=False``).
@@ -150,13 +172,32 @@ def kernel(fn=None, **options):
     reference counting; with it, every array of ``System``, ``Memory`` and ``Work`` a function
     touches is counted up and down on each call, which cost about 3 us of the 3.3 us of a
     right-hand-side evaluation of the paper's net.
+
+    A kernel that takes one of the model's state tuples (a parameter named as in
+    :data:`MODEL_TUPLES`) is called from compiled code only: numba builds it no Python or C
+    wrapper, which for those tuples (about 150 arrays) is most of a small kernel's compile
+    time. The few that Python calls say ``entry=True`` (``steppers/drive.py``).
+
+    numba compiles every kernel into its own machine code and again into that of every kernel
+    that calls it (it links its callees in), so a kernel compiled apart costs once per caller
+    up the chain: the stepping loops are inlined (``inline="always"``) into the one entry,
+    ``drive.advance``, and what several places call (the right-hand side, the contact
+    memory's update) is one kernel (docs/notes.md, "Compile time").
     """
     from numba import njit
 
     options = {"_nrt": False, **options, "cache": False}
 
     def decorate(f):
-        dispatcher = njit(**options)(f)
+        parameters = set(f.__code__.co_varnames[:f.__code__.co_argcount])
+        if entry or not MODEL_TUPLES & parameters:
+            dispatcher = njit(**options)(f)
+        else:
+            targetoptions = {k: v for k, v in options.items() if k != "cache"}
+            dispatcher = _internal_dispatcher_class()(
+                py_func=f, locals={}, targetoptions={
+                    "nopython": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True,
+                    **targetoptions})
         if CACHE.path is not None:
             dispatcher._cache = _function_cache_class()(dispatcher.py_func)
         return dispatcher

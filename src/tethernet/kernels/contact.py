@@ -35,7 +35,7 @@ def _note_penetration(scalars, ints, delta, radius, node, other):
 
 
 @kernel(inline="always")
-def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, friction):
+def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed):
     """Normal and friction forces of every node-debris contact slot (docs/model.md §6-8): on
     node ``i``, ``F = F_n n + F_t``; on the body, ``-F`` at the contact point
     ``q = x_i - (R_i - delta) n`` (the node's closest point on the body's surface), so its
@@ -45,9 +45,10 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, friction)
 
     Writes the bristle deflection rates into ``dydt`` and the slot outputs into ``work``;
     returns the power dissipated by these contacts and the power of the prescribed bodies'
-    contact forces on the nodes, ``sum F . (v + w x (q - c))`` (external work, W). ``friction = False`` leaves the
-    friction out (force, power and bristle rates; the slots' friction outputs stay unset):
-    the semi-implicit stepper applies it itself (steppers/verlet.py).
+    contact forces on the nodes, ``sum F . (v + w x (q - c))`` (external work, W). ``fixed`` not
+    None (the compile-time switch of the fixed-step, semi-implicit stepper, which applies the
+    friction itself, steppers/verlet.py) leaves the friction out: force, power and bristle
+    rates; the slots' friction outputs stay unset.
     """
     n = system.node_count
     s_count = system.slots_per_node
@@ -125,7 +126,7 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, friction)
                 fx = fn * nx
                 fy = fn * ny
                 fz = fn * nz
-                if friction and system.friction_model != FRICTION_NONE:
+                if fixed is None and system.friction_model != FRICTION_NONE:
                     vtx = vx - vn * nx
                     vty = vy - vn * ny
                     vtz = vz - vn * nz

@@ -13,6 +13,7 @@ the model's own contribution is measured, not hidden.
 """
 
 import math
+import numpy as np
 
 from . import kernel
 
@@ -54,10 +55,9 @@ def _crossing(t, t_prev, delta, ddot):
 
 @kernel
 def active_contact_count(system, mem):
-    count = mem.pair_count[0]
-    for k in range(mem.slot_active.shape[0]):
-        count += mem.slot_active[k]
-    return count
+    """The contacts now active: node-debris slots and node-node pairs (Python calls its
+    ``py_func``, numpy's sum over the slots)."""
+    return mem.pair_count[0] + np.sum(mem.slot_active)
 
 
 @kernel

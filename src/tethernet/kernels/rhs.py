@@ -2,7 +2,7 @@
 the force terms, each its own kernel -- the threads (threads.py), gravity and the applied
 forces (:func:`external_forces`), node-debris contact and self-contact (contact.py).
 
-``rhs(t, y, dydt, system, mem, work, split, parallel)`` is a pure function of ``(t, y, mem)``:
+``rhs(t, y, dydt, system, mem, work, fixed, split, parallel)`` is a pure function of ``(t, y, mem)``:
 it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes ``mem``.
 """
 
@@ -43,13 +43,14 @@ def external_forces(t, pos_count, vel, system, force):
     return power
 
 
-@kernel(inline="always")
-def equations_of_motion(t, y, dydt, system, mem, work, friction, split, parallel):
-    """``dy/dt`` of the net: ``m_i a_i = sum of thread, external and contact forces``, the
-    friction forces left out where ``friction`` is False, the threads' damping where ``split``
-    is not None (it is then a sub-flow of the stepper, steppers/rkc.py); the thread forces on
-    all cores unless ``parallel`` is None (``split``, ``parallel``: compile-time switches, see
-    ``kernels/__init__.py``)."""
+@kernel
+def rhs(t, y, dydt, system, mem, work, fixed, split, parallel):
+    """``dy/dt`` of the net: ``m_i a_i = sum of thread, external and contact forces``; the
+    method's compile-time switches (``kernels/__init__.py``, steppers/drive.py) leave out the
+    friction forces where ``fixed`` is not None (the fixed-step stepper applies them as
+    impulses, steppers/verlet.py) and the threads' damping where ``split`` is not None (it is
+    then a sub-flow of the stepper, steppers/rkc.py), and put the thread forces on all cores
+    where ``parallel`` is not None."""
     n = system.node_count
     pos = y[: velocity_offset(n)].reshape((n, 3))
     vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
@@ -73,7 +74,7 @@ def equations_of_motion(t, y, dydt, system, mem, work, friction, split, parallel
     p_contact = 0.0
     if system.debris_type.shape[0] > 0:
         p_debris, p_driven = debris_forces(t, pos, vel, y, dydt, bristle_offset(n), system, mem,
-                                           work, friction)
+                                           work, fixed)
         p_contact += p_debris
         if system.body_count > 0:
             p_ext += free_body_rates(y, dydt, system, work.body_force, work.body_torque)
@@ -91,21 +92,3 @@ def equations_of_motion(t, y, dydt, system, mem, work, friction, split, parallel
     dydt[energy_at + ENERGY_CONTACT_DISSIPATED] = p_contact
     dydt[energy_at + ENERGY_EXTERNAL_WORK] = p_ext
     dydt[energy_at + ENERGY_BRISTLE_RESET] = 0.0  # changes only at the resets between steps
-
-
-@kernel
-def rhs(t, y, dydt, system, mem, work, split, parallel):
-    """``dy/dt`` of the net (:func:`equations_of_motion`, friction included)."""
-    equations_of_motion(t, y, dydt, system, mem, work, True, split, parallel)
-
-
-@kernel
-def rhs_without_friction(t, y, dydt, system, mem, work, split, parallel):
-    """``dy/dt`` of the net without the friction forces, which the semi-implicit stepper
-    applies as impulses (steppers/verlet.py)."""
-    equations_of_motion(t, y, dydt, system, mem, work, False, split, parallel)
-
-
-# The same right-hand side, inlined where the stepper evaluates its stages: a call would pass
-# every array of system, mem and work as separate arguments (about a microsecond per call).
-rhs_inline = kernel(rhs.py_func, inline="always")

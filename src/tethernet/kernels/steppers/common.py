@@ -1,8 +1,7 @@
 """What every stepper shares: its buffers and settings (:class:`Stepper`, :class:`Settings`),
 the sample buffer (:class:`Samples`, :func:`record_sample`), and the pieces of a step that do not
-depend on the method -- the step's bound and its landing on a stop time, the rates the method
-integrates, and what happens after an accepted step (the contact memory, the threads' snaps, the
-peak hold, the pause).
+depend on the method -- the step's bound and its landing on a stop time, and what happens
+after an accepted step (the contact memory, the threads' snaps, the peak hold, the pause).
 """
 
 import math
@@ -18,7 +17,7 @@ from ..layout import (ACCEPTED, ENERGY_COUNT, INT_PAIR_COUNT, OK, RHS_EVALUATION
                       SAMPLE_KINETIC, SAMPLE_THREAD_ELASTIC, SCALAR_CONTACT_ENERGY,
                       THREAD_SNAPS, bristle_offset, energy_offset, velocity_offset)
 from ..memory import active_contact_count, update_memory
-from ..rhs import rhs, rhs_without_friction
+from ..rhs import rhs
 from ..state import Damping
 from ..threads import (count_snaps, hold_thread_force_peak, thread_elastic_energy,
                        thread_force_on_nodes)
@@ -112,16 +111,6 @@ def log_full(system, mem):
 
 
 @kernel(inline="always")
-def rates(t, y, dydt, system, mem, work, fixed, split, parallel):
-    """The rates the method integrates: ``rhs``, or for the fixed step (``fixed`` not None)
-    ``rhs_without_friction``, since it applies the friction as impulses (verlet.py)."""
-    if fixed is None:
-        rhs(t, y, dydt, system, mem, work, split, parallel)
-    else:
-        rhs_without_friction(t, y, dydt, system, mem, work, split, parallel)
-
-
-@kernel(inline="always")
 def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel):
     """After the step ``t -> t_new`` to ``y`` (``work`` holding the rates' evaluation there):
     bring the contact memory up to date (``memory.update_memory``), evaluate the rates
@@ -131,7 +120,7 @@ def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, para
     if status != OK:
         return status
     if refresh:
-        rates(t_new, y, dydt, system, mem, work, fixed, split, parallel)
+        rhs(t_new, y, dydt, system, mem, work, fixed, split, parallel)
         st.counters[RHS_EVALUATIONS] += 1
     st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
     return OK
@@ -163,13 +152,13 @@ def tangent_basis(nx, ny, nz, face, ax, ay, az):
     return tx, ty, tz, ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx
 
 
-@kernel
+@kernel(inline="always")
 def record_sample(t, y, system, mem, work, st, smp, split, parallel):
     """Write the state and diagnostics at ``t`` into the next row of ``smp``."""
     row = smp.count[0]
     n = system.node_count
     s_count = system.slots_per_node
-    rhs(t, y, st.y_tmp, system, mem, work, split, parallel)
+    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel)  # friction included
     st.counters[SAMPLE_EVALUATIONS] += 1
     pos = y[: velocity_offset(n)].reshape((n, 3))
     vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))

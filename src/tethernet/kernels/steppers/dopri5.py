@@ -28,7 +28,7 @@ from ..layout import (ACCEPTED, CLOCK_PREVIOUS, CLOCK_STEP, CLOCK_TIME, DONE, FA
                       FAIL_TIME, FAIL_VALUE, FAIL_WHERE, INT_NEW_A, INT_NEW_B, INT_NEW_KIND,
                       LOG_FULL, NOT_FINITE, ONSET_RETRIES, OK, PAUSED, REJECTED,
                       RHS_EVALUATIONS, SCALAR_NEW_RATIO, STEP_COLLAPSE)
-from ..rhs import rhs, rhs_inline
+from ..rhs import rhs
 from .common import (NORM_MAX, NORM_RMS, bounded_step, land, log_full, settle_contacts,
                      step_done)
 from .rkc import damp_state
@@ -77,7 +77,7 @@ def error_norm(err, y, y_new, atol, rtol, norm):
     return acc
 
 
-@kernel
+@kernel(inline="always")
 def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel):
     """Hairer-Norsett-Wanner starting step (as scipy's ``select_initial_step``, order 4)."""
     rtol = st.settings.rtol
@@ -89,7 +89,7 @@ def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel):
     for c in range(y.shape[0]):
         y1[c] = y[c] + h0 * f0[c]
     f1 = st.k[1]
-    rhs(t + h0, y1, f1, system, mem, work, split, parallel)
+    rhs(t + h0, y1, f1, system, mem, work, None, split, parallel)
     st.counters[RHS_EVALUATIONS] += 1
     diff = st.y_new
     for c in range(y.shape[0]):
@@ -195,7 +195,7 @@ def _largest_error_node(err, y, y_new, atol, rtol, n):
     return -1
 
 
-@kernel
+@kernel(inline="always")
 def integrate_to(target, y, system, mem, work, st, smp, split, parallel):
     """Take accepted steps until ``t == target``; returns a status code. Returns ``PAUSED``
     after the step that brings the accepted steps to ``st.pause_at[0]``; called again, it goes
@@ -226,7 +226,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel):
             for c in range(n_state):
                 base[c] = y[c]
             damp_state(0.0, 0.5 * h, 0.0, base, system, st, parallel)
-            rhs_inline(t, base, k[0], system, mem, work, split, parallel)
+            rhs(t, base, k[0], system, mem, work, None, split, parallel)
             st.counters[RHS_EVALUATIONS] += 1
         # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B)
         for s in range(1, 7):
@@ -238,8 +238,8 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel):
                 if a != 0.0:
                     for c in range(n_state):
                         stage_y[c] += a * k[q, c]
-            rhs_inline(t_new if s == 6 else t + C[s] * h, stage_y, k[s], system, mem, work,
-                       split, parallel)
+            rhs(t_new if s == 6 else t + C[s] * h, stage_y, k[s], system, mem, work, None,
+                split, parallel)
         st.counters[RHS_EVALUATIONS] += 6
         for c in range(n_state):
             err[c] = 0.0

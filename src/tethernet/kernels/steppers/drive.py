@@ -17,14 +17,20 @@ dopri5           None     None     dopri5.integrate_to
 dopri5-rkc       None     True     dopri5.integrate_to, rkc.py's damping around steps
 semi-implicit    True     True     verlet.integrate_fixed, rkc.py's damping after steps
 ===============  =======  =======  ==================================================
+
+These are the kernels' entries, the only ones that Python calls and that take the model's state
+tuples (every other such kernel has no Python wrapper, ``kernels.kernel``): :func:`advance`
+for the compiled steppers, :func:`evaluate` and :func:`sample` for the scipy reference, the
+tests and the benchmarks.
 """
 
 from .. import kernel
 from ..layout import (BUFFER_FULL, CLOCK_STEP, CLOCK_TIME, DONE, FAIL_OTHER, FAIL_TIME,
                       FAIL_WHERE, PAIR_OVERFLOW, RHS_EVALUATIONS)
 from ..memory import find_candidates, update_memory
+from ..rhs import rhs
 from ..threads import count_snaps
-from .common import rates, record_sample
+from .common import record_sample
 from .dopri5 import initial_step, integrate_to
 from .verlet import integrate_fixed
 
@@ -47,9 +53,9 @@ def switches(method: int, parallel: bool) -> tuple:
             on(parallel))
 
 
-@kernel
+@kernel(inline="always")
 def start(y, system, mem, work, st, fixed, split, parallel):
-    """Evaluate the rates at ``(t0, y0)`` (``common.rates``), register contacts present at
+    """Evaluate the rates at ``(t0, y0)`` (``rhs.rhs`` with the method's switches), register contacts present at
     ``t0`` and pick the first step."""
     t = st.clock[CLOCK_TIME]
     if system.self_contact and not find_candidates(y, system, mem, work):
@@ -57,12 +63,12 @@ def start(y, system, mem, work, st, fixed, split, parallel):
         st.fail[FAIL_WHERE] = mem.candidate_i.shape[0]
         st.fail[FAIL_OTHER] = mem.candidate_i.shape[0]
         return PAIR_OVERFLOW
-    rates(t, y, st.k[0], system, mem, work, fixed, split, parallel)
+    rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel)
     st.counters[RHS_EVALUATIONS] += 1
     count_snaps(work.tension, st.taut)  # sets the threads' state at t0; no snap yet
     status, refresh = update_memory(t, t, y, system, mem, work, st.fail, st.atol)
     if refresh:
-        rates(t, y, st.k[0], system, mem, work, fixed, split, parallel)
+        rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel)
         st.counters[RHS_EVALUATIONS] += 1
     if st.clock[CLOCK_STEP] <= 0.0:
         st.clock[CLOCK_STEP] = initial_step(t, y, st.k[0], system, mem, work, st,
@@ -70,13 +76,22 @@ def start(y, system, mem, work, st, fixed, split, parallel):
     return status
 
 
-@kernel
-def advance(stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp, fixed, split,
-            parallel):
+@kernel(entry=True)
+def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp, fixed,
+            split, parallel):
     """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
     in ``stop_is_sample``; return a status code (``DONE``, ``BUFFER_FULL``, ``LOG_FULL``,
-    ``PAUSED`` or a negative failure). ``fixed``, ``split``, ``parallel``: the method's
-    compile-time switches (module docstring)."""
+    ``PAUSED`` or a negative failure). ``begin``: first :func:`start` the integration at
+    ``y`` (the first call of a run). ``fixed``, ``split``, ``parallel``: the method's
+    compile-time switches (module docstring).
+
+    The one entry of the compiled steppers, with the stepping loops inlined: numba compiles
+    the code it reaches once, into this kernel (a kernel is compiled again into every kernel
+    that calls it, docs/notes.md, "Compile time")."""
+    if begin:
+        status = start(y, system, mem, work, st, fixed, split, parallel)
+        if status != DONE:
+            return status
     capacity = smp.time.shape[0]
     while stop_index[0] < stop_time.shape[0]:
         if stop_is_sample[stop_index[0]] and smp.count[0] >= capacity:
@@ -93,3 +108,19 @@ def advance(stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp
             record_sample(st.clock[CLOCK_TIME], y, system, mem, work, st, smp, split, parallel)
         stop_index[0] += 1
     return DONE
+
+
+@kernel(entry=True)
+def evaluate(t, y, dydt, system, mem, work, split, parallel):
+    """``dydt = f(t, y)`` (``rhs.rhs``), the self-contact candidates at ``y`` found first;
+    returns False where there are more than ``mem`` holds (nothing evaluated)."""
+    if system.self_contact and not find_candidates(y, system, mem, work):
+        return False
+    rhs(t, y, dydt, system, mem, work, None, split, parallel)
+    return True
+
+
+@kernel(entry=True)
+def sample(t, y, system, mem, work, st, smp, split, parallel):
+    """Record the sample at ``(t, y)`` into the next row of ``smp`` (``common.record_sample``)."""
+    record_sample(t, y, system, mem, work, st, smp, split, parallel)

@@ -72,7 +72,7 @@ from ..layout import (ACCEPTED, BODY_ANGULAR_VELOCITY, BODY_CENTER, BODY_ORIENTA
                       FAIL_WHERE,
                       INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, OK, PAUSED, RHS_EVALUATIONS,
                       bristle_offset, energy_offset, slot_index, velocity_offset)
-from ..rhs import rhs_without_friction
+from ..rhs import rhs
 from ..state import NET_PARTS
 from .common import (bounded_step, contacts_possible, land, log_full, settle_contacts,
                      step_done)
@@ -421,7 +421,7 @@ def _settle(y, y_cur, f_start, f_cur):
             f_start[c] = f_cur[c]
 
 
-@kernel
+@kernel(inline="always")
 def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel):
     """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
     ``max_displacement_fraction`` of its radius, and to land on ``target``, until
@@ -456,7 +456,7 @@ def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel):
         run_verlet(parallel, True, y_new, y_cur, f, f_new, h, n)
         if system.body_count > 0:
             predict_bodies(y_new, y_cur, f, h, system)
-        rhs_without_friction(t_new, y_new, f_new, system, mem, work, split, parallel)
+        rhs(t_new, y_new, f_new, system, mem, work, True, split, parallel)
         st.counters[RHS_EVALUATIONS] += 1
         status = settle_contacts(t_new, t, y_new, f_new, system, mem, work, st, True, split,
                                  parallel)
