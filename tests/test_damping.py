@@ -318,7 +318,7 @@ def test_deployment_conservation(deployment_rkc, symmetry):
 def test_substep_is_mirror_symmetric(deployment_rkc, symmetry, op):
     """One damping sub-step from an exactly mirror-symmetric state of the deployed net (the
     run's state at 1.2 s averaged with its image, which addition's commutativity makes
-    exactly symmetric) is symmetric to rounding: the parts change the order of each node's
+    exactly symmetric, then stretched by 1 %) is symmetric to rounding: the parts change the order of each node's
     sum, nothing else. Machine-independent: one step, no chaos to amplify it."""
     from tethernet.model.system import assemble
 
@@ -330,7 +330,10 @@ def test_substep_is_mirror_symmetric(deployment_rkc, symmetry, op):
     perm = [symmetry["node_image"](i, op, 6) for i in range(n)]
     pos = deployment_rkc.node_position[row]
     vel = deployment_rkc.node_velocity[row]
-    pos = 0.5 * (pos + pos[perm] @ m.T)
+    # stretched by 1 % about the axis of the mirrors (which keeps the symmetry exact), so that
+    # the threads near their rest length are taut and the sub-step damps whatever the
+    # chaotic run's state at 1.2 s on this CPU
+    pos = 1.01 * (0.5 * (pos + pos[perm] @ m.T))
     vel = 0.5 * (vel + vel[perm] @ m.T)
     y = model.y0.copy()
     y[: 3 * n] = pos.ravel()
