@@ -49,6 +49,13 @@ def unit_quaternion(qw, qx, qy, qz):
 
 
 @kernel(inline="always")
+def free_orientation(y, b):
+    """The unit quaternion of the free body whose block begins at ``y[b]``."""
+    o = b + BODY_ORIENTATION
+    return unit_quaternion(y[o], y[o + 1], y[o + 2], y[o + 3])
+
+
+@kernel(inline="always")
 def spun(system, d, t):
     """The orientation of the prescribed body ``d`` at ``t``: ``exp(w t / 2) (x) q0``."""
     wx, wy, wz = system.debris_spin[d, 0], system.debris_spin[d, 1], system.debris_spin[d, 2]
@@ -71,9 +78,7 @@ def body_pose(system, d, t, y):
     motion = system.debris_motion[d]
     if motion == FREE:
         b = system.debris_block[d]
-        qw, qx, qy, qz = unit_quaternion(y[b + BODY_ORIENTATION], y[b + BODY_ORIENTATION + 1],
-                                         y[b + BODY_ORIENTATION + 2],
-                                         y[b + BODY_ORIENTATION + 3])
+        qw, qx, qy, qz = free_orientation(y, b)
         return (y[b + BODY_CENTER], y[b + BODY_CENTER + 1], y[b + BODY_CENTER + 2],
                 qw, qx, qy, qz)
     if motion == PRESCRIBED:
@@ -106,9 +111,7 @@ def body_motion(system, d, t, y):
     motion = system.debris_motion[d]
     if motion == FREE:
         b = system.debris_block[d]
-        qw, qx, qy, qz = unit_quaternion(y[b + BODY_ORIENTATION], y[b + BODY_ORIENTATION + 1],
-                                         y[b + BODY_ORIENTATION + 2],
-                                         y[b + BODY_ORIENTATION + 3])
+        qw, qx, qy, qz = free_orientation(y, b)
         wx, wy, wz = rotate(qw, qx, qy, qz, y[b + BODY_ANGULAR_VELOCITY],
                             y[b + BODY_ANGULAR_VELOCITY + 1], y[b + BODY_ANGULAR_VELOCITY + 2])
         return (y[b + BODY_VELOCITY], y[b + BODY_VELOCITY + 1], y[b + BODY_VELOCITY + 2],
@@ -201,12 +204,12 @@ def normalise_orientations(y, system):
     for d in range(system.debris_motion.shape[0]):
         if system.debris_motion[d] != FREE:
             continue
-        b = system.debris_block[d] + BODY_ORIENTATION
-        qw, qx, qy, qz = unit_quaternion(y[b], y[b + 1], y[b + 2], y[b + 3])
-        y[b] = qw
-        y[b + 1] = qx
-        y[b + 2] = qy
-        y[b + 3] = qz
+        qw, qx, qy, qz = free_orientation(y, system.debris_block[d])
+        o = system.debris_block[d] + BODY_ORIENTATION
+        y[o] = qw
+        y[o + 1] = qx
+        y[o + 2] = qy
+        y[o + 3] = qz
 
 
 @kernel(inline="always")
@@ -222,8 +225,7 @@ def apply_impulse(y, system, d, jx, jy, jz, rx, ry, rz):
     v[0] += jx / m
     v[1] += jy / m
     v[2] += jz / m
-    qw, qx, qy, qz = unit_quaternion(y[b + BODY_ORIENTATION], y[b + BODY_ORIENTATION + 1],
-                                     y[b + BODY_ORIENTATION + 2], y[b + BODY_ORIENTATION + 3])
+    qw, qx, qy, qz = free_orientation(y, b)
     lx, ly, lz = rotate_back(qw, qx, qy, qz, ry * jz - rz * jy, rz * jx - rx * jz,
                              rx * jy - ry * jx)
     inverse = system.debris_inverse_inertia[d]
