@@ -73,8 +73,8 @@ def main(argv: list[str] | None = None) -> int:
         t = min(end, t + args.interval)
         stop[0], index[0] = t, 0
         while True:  # a full contact-event log returns early: count it, empty it, go on
-            status = drive.advance(False, stop, no_sample, index, y, model.system, mem, work, st, smp,
-                                   fixed, split, parallel)
+            status = drive.advance(False, stop, no_sample, index, y, model.system, mem, work,
+                                   st, smp, fixed, split, parallel)
             contacts += int(mem.log_count[0])  # contacts that ended
             mem.log_count[0] = 0
             if status != layout.LOG_FULL:

@@ -318,8 +318,9 @@ def test_deployment_conservation(deployment_rkc, symmetry):
 def test_substep_is_mirror_symmetric(deployment_rkc, symmetry, op):
     """One damping sub-step from an exactly mirror-symmetric state of the deployed net (the
     run's state at 1.2 s averaged with its image, which addition's commutativity makes
-    exactly symmetric, then stretched by 1 %) is symmetric to rounding: the parts change the order of each node's
-    sum, nothing else. Machine-independent: one step, no chaos to amplify it."""
+    exactly symmetric, then stretched by 1 %) is symmetric to rounding: the parts change the
+    order of each node's sum, nothing else. Machine-independent: one step, no chaos to amplify
+    it."""
     from tethernet.model.system import assemble
 
     model = assemble(tethernet.load_scenario("deployment", {"integrator.method": "dopri5-rkc"}))

@@ -2,8 +2,9 @@
 the force terms, each its own kernel -- the threads (threads.py), gravity and the applied
 forces (:func:`external_forces`), node-debris contact and self-contact (contact.py).
 
-``rhs(t, y, dydt, system, mem, work, fixed, split, parallel)`` is a pure function of ``(t, y, mem)``:
-it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes ``mem``.
+``rhs(t, y, dydt, system, mem, work, fixed, split, parallel)`` is a pure function of
+``(t, y, mem)``: it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes
+``mem``.
 """
 
 from . import kernel

@@ -3,8 +3,8 @@ energy term, with its unit and meaning. The results file (``results.py``), the s
 ``output.record`` check and the figures read them from here.
 
 Shapes are written with ``K`` samples, ``N`` nodes (net nodes, then the four corner masses),
-``P`` threads and ``D`` debris, in numpy's axis order (MATLAB's ``h5read`` returns the reverse). Nodes are
-numbered from 1 in every value (``body_a``, the threads' ends); arrays are indexed from 0.
+``P`` threads and ``D`` debris, in numpy's axis order (MATLAB's ``h5read`` returns the
+reverse). Nodes are numbered from 1 in every value (``body_a``, the threads' ends); arrays are indexed from 0.
 
 Plain data, standard library only: importing it loads neither numpy nor the kernels.
 """

@@ -577,8 +577,9 @@ def impact_bench(inp: Inputs) -> dict[str, Any]:
 
 def parameters(inp: Inputs) -> dict[str, Any]:
     """The parameter study: node 15's first impact under both readings of the net nodes'
-    stiffness factor, its peak against ``contact.net_stiffness_factor`` with the power-law fit and the factor that would give the paper's peak, the impact speed that would
-    give it at the default factor (peak ~ v0^1.2), the bench against alpha_c and its undamped
+    stiffness factor, its peak against ``contact.net_stiffness_factor`` with the power-law
+    fit and the factor that would give the paper's peak, the impact speed that would give it
+    at the default factor (peak ~ v0^1.2), the bench against alpha_c and its undamped
     peak, and the ``faces`` geometry's contacts; empty without a parameter study."""
     p = inp.params
     if not p:

@@ -192,10 +192,11 @@ def build_figure(results, max_frames: int = MAX_FRAMES, max_side: int = MAX_SIDE
                      yanchor="top", showarrow=False, align="left", font=dict(size=13))]
 
     frames, steps = [], []
+    moving = moving_debris(results)
     for n, row in enumerate(rows):
         data, caption = (first, caption0) if n == 0 else frame_traces(row)
         moved = []
-        if moving_debris(results):
+        if moving:
             # the debris meshes (traces 0 .. k0 - 1) at this sample's poses
             for d in debris_at(results, int(row)):
                 pts, _ = debris_mesh(d, center, half)

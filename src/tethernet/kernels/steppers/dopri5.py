@@ -23,11 +23,10 @@ import numpy as np
 from .. import kernel
 from ..geometry import debris_contact
 from ..bodies import FREE, debris_pose, rotate, unit_quaternion
-from ..layout import BODY_CENTER, BODY_ORIENTATION
-from ..layout import (ACCEPTED, CLOCK_PREVIOUS, CLOCK_STEP, CLOCK_TIME, DONE, FAIL_OTHER,
-                      FAIL_TIME, FAIL_VALUE, FAIL_WHERE, INT_NEW_A, INT_NEW_B, INT_NEW_KIND,
-                      LOG_FULL, NOT_FINITE, ONSET_RETRIES, OK, PAUSED, REJECTED,
-                      RHS_EVALUATIONS, SCALAR_NEW_RATIO, STEP_COLLAPSE)
+from ..layout import (ACCEPTED, BODY_CENTER, BODY_ORIENTATION, CLOCK_PREVIOUS, CLOCK_STEP,
+                      CLOCK_TIME, DONE, FAIL_OTHER, FAIL_TIME, FAIL_VALUE, FAIL_WHERE, INT_NEW_A,
+                      INT_NEW_B, INT_NEW_KIND, LOG_FULL, NOT_FINITE, ONSET_RETRIES, OK, PAUSED,
+                      REJECTED, RHS_EVALUATIONS, SCALAR_NEW_RATIO, STEP_COLLAPSE)
 from ..rhs import rhs
 from .common import (NORM_MAX, NORM_RMS, bounded_step, land, log_full, settle_contacts,
                      step_done)

@@ -55,8 +55,8 @@ def switches(method: int, parallel: bool) -> tuple:
 
 @kernel(inline="always")
 def start(y, system, mem, work, st, fixed, split, parallel):
-    """Evaluate the rates at ``(t0, y0)`` (``rhs.rhs`` with the method's switches), register contacts present at
-    ``t0`` and pick the first step."""
+    """Evaluate the rates at ``(t0, y0)`` (``rhs.rhs`` with the method's switches), register
+    the contacts present at ``t0`` and pick the first step."""
     t = st.clock[CLOCK_TIME]
     if system.self_contact and not find_candidates(y, system, mem, work):
         st.fail[FAIL_TIME] = t

@@ -69,8 +69,7 @@ from ..laws import (FRICTION_NONE, LINEAR, STICK_MARGIN, friction_mu, hysteresis
 from ..layout import (ACCEPTED, BODY_ANGULAR_VELOCITY, BODY_CENTER, BODY_ORIENTATION,
                       BODY_VELOCITY, CLOCK_PREVIOUS, CLOCK_TIME, DONE, ENERGY_CONTACT_DISSIPATED,
                       ENERGY_COUNT, ENERGY_EXTERNAL_WORK, FAIL_OTHER, FAIL_TIME, FAIL_VALUE,
-                      FAIL_WHERE,
-                      INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, OK, PAUSED, RHS_EVALUATIONS,
+                      FAIL_WHERE, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, OK, PAUSED, RHS_EVALUATIONS,
                       bristle_offset, energy_offset, slot_index, velocity_offset)
 from ..rhs import rhs
 from ..state import NET_PARTS
