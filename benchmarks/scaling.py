@@ -21,6 +21,7 @@ import numpy as np
 
 import tethernet
 from tethernet.kernels import kernel
+from tethernet.kernels.refs import by_reference
 from tethernet.kernels.rhs import rhs
 from tethernet.kernels.steppers import drive
 from tethernet.model.net import highest_natural_frequency_bound
@@ -33,6 +34,7 @@ CASES = {6: "capture", 21: "capture-large-21", 41: "capture-large-41", 81: "capt
 
 @kernel(entry=True)
 def _evaluate(t, y, dydt, system, mem, work, reps, split, parallel):
+    system, mem, work = by_reference(system), by_reference(mem), by_reference(work)
     for _ in range(reps):
         rhs(t, y, dydt, system, mem, work, None, split, parallel)
 

@@ -14,13 +14,15 @@ import sys
 import textwrap
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 
 import tethernet
 from tethernet.drivers import compiled
-from tethernet.kernels import KERNELS_DIR
+from tethernet.kernels import KERNELS_DIR, kernel
+from tethernet.kernels.refs import TupleRef, by_reference
 
 SRC = Path(tethernet.__file__).resolve().parents[1]
 
@@ -229,3 +231,47 @@ def test_kernels_that_take_the_model_tuples_are_entries_or_internal():
     assert {"rhs", "update_memory", "integrate_to", "record_sample"} <= internal
     with pytest.raises(TypeError, match="compiled code only"):
         rhs(0.0, np.zeros(3), np.zeros(3), None, None, None, None, None, None)
+
+
+class _Scalars(NamedTuple):
+    x: float
+    y: float
+
+
+class _Inner(NamedTuple):
+    a: np.ndarray
+    b: np.ndarray
+
+
+class _Outer(NamedTuple):
+    n: int
+    h: float
+    values: np.ndarray
+    inner: _Inner
+    settings: _Scalars
+
+
+@kernel
+def _read_through(st):
+    """Internal (``st`` is a model tuple's name): every kind of field, through a reference."""
+    st.inner.b[1] = st.values.sum() + st.n + st.h + st.settings.y + st.inner.a[2]
+    return st.inner.a.shape[0] + st.values.shape[0]
+
+
+@kernel(entry=True)
+def _entry_with_reference(st):
+    return _read_through(by_reference(st))
+
+
+def test_a_reference_reads_every_field_and_writes_into_the_arrays():
+    """``refs.by_reference``: the scalars, an array, a nested tuple of arrays (itself read as
+    a reference) and one of scalars (by value) read as the tuple holds them, and an element
+    written through the reference is written in the caller's array; the internal kernel is
+    compiled for the reference, not for the tuple by value."""
+    st = _Outer(3, 0.5, np.arange(4.0), _Inner(np.array([1.0, 2.0, 4.0]), np.zeros(2)),
+                _Scalars(10.0, 20.0))
+    assert _entry_with_reference(st) == 7
+    assert st.inner.b[1] == 6.0 + 3 + 0.5 + 20.0 + 4.0 and st.inner.b[0] == 0.0
+    (signature,) = _read_through.signatures
+    assert isinstance(signature[0], TupleRef)
+    assert signature[0].tuple_type.instance_class is _Outer

@@ -11,6 +11,7 @@ from numpy.polynomial import chebyshev
 
 import tethernet
 from tethernet.kernels import kernel
+from tethernet.kernels.refs import by_reference
 from tethernet.kernels.steppers import rkc as damping
 from tethernet.kernels.layout import energy_offset
 from tethernet.kernels.state import net_parts, new_damping
@@ -22,20 +23,24 @@ pytestmark = pytest.mark.slow  # the dopri5-rkc damping sub-flow: its own compil
 
 
 # entries for the tests: the sub-flow's kernels take the model's tuples, so they have no
-# Python wrapper of their own (tethernet.kernels.kernel)
+# Python wrapper of their own (tethernet.kernels.kernel), and references to them
+# (tethernet.kernels.refs)
 @kernel(entry=True)
 def damping_substep(tail, head, ended, y, energy_at, system, damp, parallel):
-    return damping.damping_substep(tail, head, ended, y, energy_at, system, damp, parallel)
+    return damping.damping_substep(tail, head, ended, y, energy_at, by_reference(system),
+                                   by_reference(damp), parallel)
 
 
 @kernel(entry=True)
 def run_prepare(parallel, tail, head, ended, pos, system, damp):
-    return damping.run_prepare(parallel, tail, head, ended, pos, system, damp)
+    return damping.run_prepare(parallel, tail, head, ended, pos, by_reference(system),
+                               by_reference(damp))
 
 
 @kernel(entry=True)
 def run_stage(parallel, first, system, damp, a, b, h, keep, mu, nu, mut, gam):
-    damping.run_stage(parallel, first, system, damp, a, b, h, keep, mu, nu, mut, gam)
+    damping.run_stage(parallel, first, by_reference(system), by_reference(damp), a, b, h, keep,
+                      mu, nu, mut, gam)
 
 
 def _stability_polynomial(s, z):
