@@ -129,7 +129,7 @@ def point_velocity(vx, vy, vz, wx, wy, wz, rx, ry, rz):
     return vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx
 
 
-@kernel(inline="always")
+@kernel
 def free_body_rates(y, dydt, system, force, torque):
     """Write every free body's block of ``dydt`` (module docstring) from the contacts'
     ``force`` and ``torque`` about its centre (world frame, ``Work.body_force``,
@@ -186,7 +186,7 @@ def _kinetic_energy(system, d, v, w):
     return energy
 
 
-@kernel(inline="always")
+@kernel
 def body_kinetic_energy(y, system):
     """The free bodies' kinetic energy (J)."""
     energy = 0.0
@@ -198,7 +198,7 @@ def body_kinetic_energy(y, system):
     return energy
 
 
-@kernel(inline="always")
+@kernel
 def normalise_orientations(y, system):
     """Bring every free body's quaternion back to unit length (after an accepted step)."""
     for d in range(system.debris_motion.shape[0]):
@@ -212,7 +212,7 @@ def normalise_orientations(y, system):
         y[o + 3] = qz
 
 
-@kernel(inline="always")
+@kernel
 def apply_impulse(y, system, d, jx, jy, jz, rx, ry, rz):
     """Apply the impulse ``j`` (N s, world frame) at ``r`` from its centre to the free body
     ``d``'s velocities in ``y``: ``v += j / M``, ``omega += I^-1 R^T (r x j)``; return the

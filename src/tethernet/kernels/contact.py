@@ -34,7 +34,7 @@ def _note_penetration(scalars, ints, delta, radius, node, other):
         ints[INT_TUNNEL_OTHER] = other
 
 
-@kernel(inline="always")
+@kernel
 def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed):
     """Normal and friction forces of every node-debris contact slot (docs/model.md §6-8): on
     node ``i``, ``F = F_n n + F_t``; on the body, ``-F`` at the contact point
@@ -220,7 +220,7 @@ def find_pair(keys, count, key):
     return -1
 
 
-@kernel(inline="always")
+@kernel
 def self_contact_forces(pos, vel, system, mem, work):
     """Frictionless sphere-sphere contact among all nodes (Eqs. 7-9, 14-15; docs/model.md
     §7); returns the dissipated power (W).

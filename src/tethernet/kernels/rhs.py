@@ -18,7 +18,7 @@ from .layout import (ENERGY_BRISTLE_RESET, ENERGY_CONTACT_DISSIPATED, ENERGY_EXT
 from .threads import thread_forces, thread_forces_parallel
 
 
-@kernel(inline="always")
+@kernel
 def external_forces(t, pos_count, vel, system, force):
     """Add gravity ``m g`` and the applied forces active at ``t``; return their power (W)."""
     gx, gy, gz = system.gravity[0], system.gravity[1], system.gravity[2]

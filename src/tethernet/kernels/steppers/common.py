@@ -110,7 +110,7 @@ def log_full(system, mem):
     return mem.log_count[0] + active_contact_count(system, mem) + 1 > mem.log_a.shape[0]
 
 
-@kernel(inline="always")
+@kernel
 def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel):
     """After the step ``t -> t_new`` to ``y`` (``work`` holding the rates' evaluation there):
     bring the contact memory up to date (``memory.update_memory``), evaluate the rates
@@ -126,7 +126,7 @@ def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, para
     return OK
 
 
-@kernel(inline="always")
+@kernel
 def step_done(y, system, work, st, smp):
     """The end of an accepted step at state ``y``: hold the threads' peak force for the next
     sample; returns whether the accepted steps reached ``st.pause_at``."""
@@ -152,7 +152,7 @@ def tangent_basis(nx, ny, nz, face, ax, ay, az):
     return tx, ty, tz, ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx
 
 
-@kernel(inline="always")
+@kernel
 def record_sample(t, y, system, mem, work, st, smp, split, parallel):
     """Write the state and diagnostics at ``t`` into the next row of ``smp``."""
     row = smp.count[0]

@@ -76,7 +76,7 @@ def error_norm(err, y, y_new, atol, rtol, norm):
     return acc
 
 
-@kernel(inline="always")
+@kernel
 def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel):
     """Hairer-Norsett-Wanner starting step (as scipy's ``select_initial_step``, order 4)."""
     rtol = st.settings.rtol
@@ -111,7 +111,7 @@ def _dense(y, k, h, theta, c):
     return y[c] + h * acc
 
 
-@kernel(inline="always")
+@kernel
 def _dense_pose(system, d, t, y, k, h, theta):
     """Debris ``d``'s centre and axis at ``t + theta h``, a free body's on the dense output."""
     if system.debris_motion[d] != FREE:
@@ -194,7 +194,7 @@ def _largest_error_node(err, y, y_new, atol, rtol, n):
     return -1
 
 
-@kernel(inline="always")
+@kernel
 def integrate_to(target, y, system, mem, work, st, smp, split, parallel):
     """Take accepted steps until ``t == target``; returns a status code. Returns ``PAUSED``
     after the step that brings the accepted steps to ``st.pause_at[0]``; called again, it goes

@@ -54,7 +54,7 @@ def switches(method: int, parallel: bool) -> tuple:
             on(parallel))
 
 
-@kernel(inline="always")
+@kernel
 def start(y, system, mem, work, st, fixed, split, parallel):
     """Evaluate the rates at ``(t0, y0)`` (``rhs.rhs`` with the method's switches), register
     the contacts present at ``t0`` and pick the first step."""

@@ -420,7 +420,7 @@ def _settle(y, y_cur, f_start, f_cur):
             f_start[c] = f_cur[c]
 
 
-@kernel(inline="always")
+@kernel
 def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel):
     """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
     ``max_displacement_fraction`` of its radius, and to land on ``target``, until
