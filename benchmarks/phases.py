@@ -22,6 +22,7 @@ import numpy as np
 from tethernet.drivers import buffers
 from tethernet.kernels import layout
 from tethernet.kernels.memory import active_contact_count
+from tethernet.kernels.refs import reference
 from tethernet.kernels.steppers import drive
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
@@ -59,8 +60,9 @@ def main(argv: list[str] | None = None) -> int:
     y = model.y0.copy()
     fixed, split, parallel = buffers.model_switches(model)
     stop, no_sample, index = np.zeros(1), np.zeros(1, dtype=bool), np.zeros(1, dtype=np.int64)
-    status = drive.advance(True, stop, no_sample, index, y, model.system, mem, work, st, smp,
-                           fixed, split, parallel)  # starts at t = 0: the rates, the contacts
+    refs = tuple(map(reference, (model.system, mem, work, st, smp)))
+    status = drive.advance(True, stop, no_sample, index, y, *refs, fixed, split,
+                           parallel)  # starts at t = 0: the rates, the contacts
     print(f"{args.scenario}: {n} nodes, {model.net.thread_count} threads, "
           f"method {model.scenario.integrator.method}")
     print(f"{'t (s)':>7} {'accepted/s':>11} {'rejected/s':>11} {'snaps/s':>9} "
@@ -73,8 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         t = min(end, t + args.interval)
         stop[0], index[0] = t, 0
         while True:  # a full contact-event log returns early: count it, empty it, go on
-            status = drive.advance(False, stop, no_sample, index, y, model.system, mem, work,
-                                   st, smp, fixed, split, parallel)
+            status = drive.advance(False, stop, no_sample, index, y, *refs, fixed, split,
+                                   parallel)
             contacts += int(mem.log_count[0])  # contacts that ended
             mem.log_count[0] = 0
             if status != layout.LOG_FULL:

@@ -21,7 +21,7 @@ import numpy as np
 
 import tethernet
 from tethernet.kernels import kernel
-from tethernet.kernels.refs import by_reference
+from tethernet.kernels.refs import reference
 from tethernet.kernels.rhs import rhs
 from tethernet.kernels.steppers import drive
 from tethernet.model.net import highest_natural_frequency_bound
@@ -34,22 +34,21 @@ CASES = {6: "capture", 21: "capture-large-21", 41: "capture-large-41", 81: "capt
 
 @kernel(entry=True)
 def _evaluate(t, y, dydt, system, mem, work, reps, split, parallel):
-    system, mem, work = by_reference(system), by_reference(mem), by_reference(work)
+    """``reps`` right-hand sides; ``system``, ``mem``, ``work``: references."""
     for _ in range(reps):
         rhs(t, y, dydt, system, mem, work, None, split, parallel)
 
 
 def rhs_cost(model, y) -> float:
     """Seconds per right-hand-side evaluation at state ``y`` (empty contact memory)."""
-    sys = model.system
-    mem, work = new_memory_and_work(model, 16)
+    refs = tuple(map(reference, (model.system, *new_memory_and_work(model, 16))))
     dydt = np.zeros_like(y)
     _, split, parallel = model_switches(model)
-    drive.evaluate(0.0, y, dydt, sys, mem, work, split, parallel)  # finds the candidates
-    _evaluate(0.0, y, dydt, sys, mem, work, 2, split, parallel)
+    drive.evaluate(0.0, y, dydt, *refs, split, parallel)  # finds the candidates
+    _evaluate(0.0, y, dydt, *refs, 2, split, parallel)
     reps = max(20, int(2e5 / model.node_count))
     t0 = time.perf_counter()
-    _evaluate(0.0, y, dydt, sys, mem, work, reps, split, parallel)
+    _evaluate(0.0, y, dydt, *refs, reps, split, parallel)
     return (time.perf_counter() - t0) / reps
 
 

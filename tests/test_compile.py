@@ -21,8 +21,10 @@ import pytest
 
 import tethernet
 from tethernet.drivers import compiled
+from tethernet.drivers.buffers import new_memory_and_work, new_samples, new_stepper
 from tethernet.kernels import KERNELS_DIR, kernel
-from tethernet.kernels.refs import TupleRef, by_reference
+from tethernet.kernels.refs import TupleRef, reference
+from tethernet.model.system import assemble
 
 SRC = Path(tethernet.__file__).resolve().parents[1]
 
@@ -260,18 +262,28 @@ def _read_through(st):
 
 @kernel(entry=True)
 def _entry_with_reference(st):
-    return _read_through(by_reference(st))
+    return _read_through(st)
 
 
 def test_a_reference_reads_every_field_and_writes_into_the_arrays():
-    """``refs.by_reference``: the scalars, an array, a nested tuple of arrays (itself read as
-    a reference) and one of scalars (by value) read as the tuple holds them, and an element
-    written through the reference is written in the caller's array; the internal kernel is
-    compiled for the reference, not for the tuple by value."""
+    """``refs.reference``: the scalars, an array, a nested tuple of arrays (itself read as a
+    reference) and one of scalars (by value) read as the tuple holds them, and an element
+    written through the reference is written in the caller's array; the kernels are compiled
+    for the reference, not for the tuple by value. A field of another type is refused, and
+    the tuples of the model all pass."""
     st = _Outer(3, 0.5, np.arange(4.0), _Inner(np.array([1.0, 2.0, 4.0]), np.zeros(2)),
                 _Scalars(10.0, 20.0))
-    assert _entry_with_reference(st) == 7
+    assert _entry_with_reference(reference(st)) == 7
     assert st.inner.b[1] == 6.0 + 3 + 0.5 + 20.0 + 4.0 and st.inner.b[0] == 0.0
     (signature,) = _read_through.signatures
     assert isinstance(signature[0], TupleRef)
     assert signature[0].tuple_type.instance_class is _Outer
+    with pytest.raises(TypeError, match="cannot be passed by reference"):
+        reference(_Scalars(1.0, True))
+    with pytest.raises(TypeError, match="named tuple"):
+        reference((np.zeros(2), 1.0))
+    model = assemble(tethernet.load_scenario("capture-tumbling",
+                                             {"integrator.method": "semi-implicit"}))
+    mem, work = new_memory_and_work(model)
+    for tup in (model.system, mem, work, new_stepper(model), new_samples(model, 2)):
+        assert reference(tup).words.size > len(tup)

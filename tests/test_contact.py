@@ -12,6 +12,7 @@ import tethernet
 from tethernet import calibration, runner
 from tethernet.drivers import buffers
 from tethernet.kernels import layout
+from tethernet.kernels.refs import reference
 from tethernet.kernels.steppers import drive
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
@@ -277,8 +278,8 @@ def _integrate_to(target, model, y, mem, work, st, smp, begin=False):
     """Step the dopri5 stepper to ``target`` (one stop, no sample); ``begin``: start it
     first (rates, contacts and first step at ``y``)."""
     status = drive.advance(begin, np.array([target]), np.array([False]),
-                           np.zeros(1, dtype=np.int64), y, model.system, mem, work, st, smp,
-                           None, None, None)
+                           np.zeros(1, dtype=np.int64), y,
+                           *map(reference, (model.system, mem, work, st, smp)), None, None, None)
     assert status == layout.DONE
 
 

@@ -11,7 +11,7 @@ from numpy.polynomial import chebyshev
 
 import tethernet
 from tethernet.kernels import kernel
-from tethernet.kernels.refs import by_reference
+from tethernet.kernels.refs import reference
 from tethernet.kernels.steppers import rkc as damping
 from tethernet.kernels.layout import energy_offset
 from tethernet.kernels.state import net_parts, new_damping
@@ -23,24 +23,21 @@ pytestmark = pytest.mark.slow  # the dopri5-rkc damping sub-flow: its own compil
 
 
 # entries for the tests: the sub-flow's kernels take the model's tuples, so they have no
-# Python wrapper of their own (tethernet.kernels.kernel), and references to them
+# Python wrapper of their own (tethernet.kernels.kernel); they take references to the tuples
 # (tethernet.kernels.refs)
 @kernel(entry=True)
 def damping_substep(tail, head, ended, y, energy_at, system, damp, parallel):
-    return damping.damping_substep(tail, head, ended, y, energy_at, by_reference(system),
-                                   by_reference(damp), parallel)
+    return damping.damping_substep(tail, head, ended, y, energy_at, system, damp, parallel)
 
 
 @kernel(entry=True)
 def run_prepare(parallel, tail, head, ended, pos, system, damp):
-    return damping.run_prepare(parallel, tail, head, ended, pos, by_reference(system),
-                               by_reference(damp))
+    return damping.run_prepare(parallel, tail, head, ended, pos, system, damp)
 
 
 @kernel(entry=True)
 def run_stage(parallel, first, system, damp, a, b, h, keep, mu, nu, mut, gam):
-    damping.run_stage(parallel, first, by_reference(system), by_reference(damp), a, b, h, keep,
-                      mu, nu, mut, gam)
+    damping.run_stage(parallel, first, system, damp, a, b, h, keep, mu, nu, mut, gam)
 
 
 def _stability_polynomial(s, z):
@@ -80,8 +77,8 @@ def _scratch(sys):
 
 def _substep(sys, y, tau, parallel=None):
     n = sys.node_count
-    return damping_substep(0.0, tau, 0.0, y, energy_offset.py_func(n, sys.slots_per_node), sys,
-                                   _scratch(sys), parallel)
+    return damping_substep(0.0, tau, 0.0, y, energy_offset.py_func(n, sys.slots_per_node),
+                           reference(sys), reference(_scratch(sys)), parallel)
 
 
 @pytest.mark.parametrize("s", [2, 3, 7, 20, 60])
@@ -238,7 +235,7 @@ def test_parts_give_the_forces_of_all_threads_at_once():
     scale = np.abs(expected).max()
     for parallel in (None, True):
         scratch = _scratch(sys)
-        rows, _ = run_prepare(parallel, 0.0, 1e-6, 0.0, pos, sys, scratch)
+        rows, _ = run_prepare(parallel, 0.0, 1e-6, 0.0, pos, reference(sys), reference(scratch))
         assert rows >= np.count_nonzero(stretch > 0)
         numbers = np.concatenate([
             np.arange(damping._first_number(k, n), damping._first_number(k, n) + count)
@@ -246,7 +243,8 @@ def test_parts_give_the_forces_of_all_threads_at_once():
         nodes = scratch.node[numbers]
         np.testing.assert_array_equal(np.sort(nodes), np.flatnonzero(pulled))
         scratch.buf[0, numbers] = vel[nodes]
-        run_stage(parallel, True, sys, scratch, 3, 4, 1e-6, 0.0, 0.0, 0.0, 1.0, 0.0)
+        run_stage(parallel, True, reference(sys), reference(scratch), 3, 4, 1e-6, 0.0, 0.0, 0.0,
+                  1.0, 0.0)
         np.testing.assert_allclose(scratch.buf[1, numbers], expected[nodes], rtol=0,
                                    atol=1e-12 * scale)
         np.testing.assert_array_equal(np.abs(expected[~pulled]), 0.0)

@@ -9,6 +9,7 @@ import tethernet
 from tethernet.drivers import DRIVERS, driver
 from tethernet.drivers.buffers import new_memory_and_work, new_stepper
 from tethernet.kernels import layout
+from tethernet.kernels.refs import reference
 from tethernet.kernels.steppers import drive
 from tethernet.kernels.steppers.common import Samples
 from tethernet.model.outputs import ENERGY_TERMS
@@ -92,7 +93,8 @@ def _pressed_on_the_cylinder(height: float, depth: float):
     y[3 * n: 6 * n] = 0.0
     y[3 * i: 3 * i + 3] = c + np.array([rc + system.node_radius[i] - depth, 0.0, height])
     mem, work = new_memory_and_work(model)
-    assert drive.evaluate(0.0, y, np.zeros_like(y), system, mem, work, None, None)
+    assert drive.evaluate(0.0, y, np.zeros_like(y), *map(reference, (system, mem, work)), None,
+                          None)
     return model, i, work
 
 
@@ -117,6 +119,7 @@ def test_body_force_balances_the_contacts(capture_short_bristle_run):
     capture = capture_short_bristle_run
     model = assemble(capture.scenario)
     mem, work = new_memory_and_work(model)
+    refs = tuple(map(reference, (model.system, mem, work)))
     positions = capture.node_position
     velocities = capture.node_velocity
     times = capture.time
@@ -126,8 +129,7 @@ def test_body_force_balances_the_contacts(capture_short_bristle_run):
         y = model.y0.copy()
         y[: 3 * n] = positions[row].ravel()
         y[3 * n: 6 * n] = velocities[row].ravel()
-        assert drive.evaluate(float(times[row]), y, np.zeros_like(y), model.system, mem, work,
-                              None, None)
+        assert drive.evaluate(float(times[row]), y, np.zeros_like(y), *refs, None, None)
         touching = work.slot_delta > 0.0
         if not touching.any():
             continue

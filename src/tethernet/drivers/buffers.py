@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..kernels import layout
+from ..kernels.refs import reference
 from ..kernels.state import new_damping, new_memory, new_work
 from ..kernels.steppers import drive
 from ..kernels.steppers.common import NORM_MAX, NORM_RMS, Samples, Settings, Stepper
@@ -144,7 +145,8 @@ def evaluate_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
     mem, work = new_memory_and_work(model, 16)
     dydt = np.zeros_like(y)
     _, split, parallel = model_switches(model)
-    if not drive.evaluate(t, y, dydt, model.system, mem, work, split, parallel):
+    if not drive.evaluate(t, y, dydt, reference(model.system), reference(mem), reference(work),
+                          split, parallel):
         raise IntegrationError(f"more than {len(mem.candidate_i)} self-contact candidate pairs")
     return dydt
 

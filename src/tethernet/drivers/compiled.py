@@ -17,6 +17,7 @@ import numpy as np
 
 from ..kernels import CACHE, compiled_marker, layout
 from ..kernels.memory import active_contact_count
+from ..kernels.refs import reference
 from ..kernels.steppers import drive as steppers
 from ..model.scenario import load_scenario
 from ..model.system import Model, assemble
@@ -154,13 +155,15 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
     signum = 0
     status = layout.PAUSED
     begin = True
+    system_ref, work_ref, st_ref, smp_ref = map(reference, (model.system, work, st, smp))
+    mem_ref = reference(mem)  # made again when the event log grows
     with _signals_noted() as caught:
         while status >= 0:
             st.pause_at[0] = st.counters[layout.ACCEPTED] + budget
             t_call = time.perf_counter()
             status = steppers.advance(begin, model.stop_time, model.stop_is_sample, stop_index,
-                                      y, model.system, mem, work, st, smp, fixed, split,
-                                      parallel)
+                                      y, system_ref, mem_ref, work_ref, st_ref, smp_ref, fixed,
+                                      split, parallel)
             begin = False
             now = time.perf_counter()
             if status == layout.PAUSED:
@@ -173,6 +176,7 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
             if status == layout.LOG_FULL and \
                     active_contact_count.py_func(model.system, mem) + 1 > len(mem.log_a):
                 mem = grow_log(mem, 2 * len(mem.log_a))
+                mem_ref = reference(mem)
             if progress is not None:
                 progress(float(st.clock[layout.CLOCK_TIME]))
             if caught:

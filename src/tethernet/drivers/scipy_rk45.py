@@ -34,6 +34,7 @@ import numpy as np
 from scipy.integrate import RK45
 
 from ..kernels import layout, threads
+from ..kernels.refs import reference
 from ..kernels.steppers import drive
 from ..model.system import Model
 from ..results import Results
@@ -64,18 +65,18 @@ def run_scipy(model: Model, path: str | Path, progress=None, raise_on_failure: b
         "from dense output"))
 
     _, split, parallel = model_switches(model)
+    refs = tuple(map(reference, (system, mem, work, st, smp)))
 
     def fun(t, y):
         dydt = np.empty_like(y)
-        drive.evaluate(t, y, dydt, system, mem, work, split, parallel)
+        drive.evaluate(t, y, dydt, *refs[:3], split, parallel)
         return dydt
 
     def flush():
         flush_samples(model, writer, st, mem, smp, time.perf_counter() - t_wall)
 
     def sample(t, y):
-        drive.sample(t, np.ascontiguousarray(y, dtype=np.float64), system, mem, work, st, smp,
-                     split, parallel)
+        drive.sample(t, np.ascontiguousarray(y, dtype=np.float64), *refs, split, parallel)
         if smp.count[0] >= rows:
             flush()
 

@@ -1,25 +1,37 @@
-"""The model's state tuples passed by reference between kernels.
+"""The model's state tuples passed to the kernels by reference.
 
-numba passes a named tuple by value: every array in it as its seven native fields (data, shape,
-strides, ...), so a call with ``System``, ``Memory`` and ``Work`` (about 150 arrays) moves about
-a thousand values, and numba types, lowers and optimises each of them at every call site and in
-every callee's prologue -- most of a small kernel's compile time (docs/notes.md, "Compile
-time"). :func:`by_reference` stores a tuple once, in the calling entry's stack frame, and gives
-a pointer to it (:class:`TupleRef`): an attribute of the reference reads that one field, so the
-kernels' code is unchanged (``system.node_mass``), and a call passes one pointer.
+numba passes a named tuple by value: every array in it as its seven native fields (meminfo,
+parent, size, item size, data, shape, strides), so a call with ``System``, ``Memory`` and
+``Work`` (about 150 arrays) moves about a thousand values, and numba types, lowers and
+optimises each of them at every call site, in every callee's prologue, and in the Python
+wrapper of every entry that unboxes them -- most of a small kernel's compile time
+(docs/notes.md, "Compile time"). Instead, :func:`reference` writes a tuple's native structure
+once, in Python, into a buffer, and the entries (``steppers/drive.py``) receive a pointer to
+it (numba type :class:`TupleRef`); an attribute of the reference reads that one field, so the
+kernels' code is the same as for the tuple (``system.node_mass``), and a call passes one
+pointer.
 
-A reference lives as long as the entry's call that made it (``steppers/drive.py``), and the
-tuple it points to is never written: named tuples are immutable, and the arrays in them are
-the same arrays (their elements are written, as before). A field that is itself a named tuple
-of arrays (``Stepper.damp``) reads as a reference too; one of scalars (``Stepper.settings``) by
-value.
+A :class:`Reference` holds its tuple, so that the arrays live as long as it does; a tuple
+replaced in Python (``mem._replace(...)``) needs a new reference. The structure is never
+written by the kernels (named tuples are immutable; the arrays' elements are written, as
+before). A field that is itself a named tuple of arrays (``Stepper.damp``) reads as a
+reference too; one of scalars (``Stepper.settings``) by value.
+
+Every field must be an array, a 64-bit integer or float, or such a named tuple: the native
+structure is then a sequence of 8-byte words with no padding (:func:`_words`, checked against
+numba's own data model when a reference's type is first made).
 """
 
-from numba import types
-from numba.core import cgutils
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from llvmlite import ir
+from numba import typeof, types
 from numba.core.datamodel import models
-from numba.core.extending import (infer_getattr, intrinsic, lower_getattr_generic,
-                                  register_model)
+from numba.core.extending import (NativeValue, infer_getattr, lower_getattr_generic,
+                                  register_model, typeof_impl, unbox)
 from numba.core.typing.templates import AttributeTemplate
 
 
@@ -44,13 +56,13 @@ class TupleRefModel(models.PrimitiveModel):
         super().__init__(dmm, fe_type, pointee.as_pointer())
 
 
-def referenced(tuple_type):
-    """The type a field of type ``tuple_type`` reads as: a :class:`TupleRef` for a named tuple
-    that holds arrays, else the type itself (by value)."""
-    if isinstance(tuple_type, types.BaseNamedTuple) and any(
-            isinstance(t, (types.Array, types.BaseNamedTuple)) for t in tuple_type.types):
-        return TupleRef(tuple_type)
-    return tuple_type
+def referenced(field_type):
+    """The type a field of type ``field_type`` reads as: a :class:`TupleRef` for a named tuple
+    that holds arrays or tuples, else the type itself (by value)."""
+    if isinstance(field_type, types.BaseNamedTuple) and any(
+            isinstance(t, (types.Array, types.BaseTuple)) for t in field_type.types):
+        return TupleRef(field_type)
+    return field_type
 
 
 @infer_getattr
@@ -66,7 +78,7 @@ class TupleRefAttributes(AttributeTemplate):
 
 @lower_getattr_generic(TupleRef)
 def _tuple_ref_getattr(context, builder, typ, value, attr):
-    """Field ``attr``: a load from the tuple (a pointer into it for a nested reference)."""
+    """Field ``attr``: a load from the structure (a pointer into it for a nested reference)."""
     index = typ.tuple_type.fields.index(attr)
     zero = context.get_constant(types.int32, 0)
     ptr = builder.gep(value, [zero, context.get_constant(types.int32, index)])
@@ -75,16 +87,92 @@ def _tuple_ref_getattr(context, builder, typ, value, attr):
     return builder.load(ptr)
 
 
-@intrinsic
-def by_reference(typingctx, tup):
-    """A reference (:class:`TupleRef`) to the named tuple ``tup``, stored in the caller's
-    stack frame: valid until the caller returns."""
-    if not isinstance(tup, types.BaseNamedTuple):
-        return None
+def _words(value, typ, out: list) -> None:
+    """Append the native structure of ``value`` (numba type ``typ``) to ``out``, one Python
+    int or float per 8-byte word, in numba's field order (``ArrayModel``: meminfo, parent,
+    size, item size, data, shape, strides; meminfo and parent are null, as the kernels take
+    no references of their own, ``kernels.kernel``)."""
+    if isinstance(typ, types.Array):
+        out += [0, 0, value.size, value.itemsize, value.ctypes.data, *value.shape,
+                *value.strides]
+    elif isinstance(typ, types.BaseTuple):
+        for v, t in zip(value, typ.types):
+            _words(v, t, out)
+    elif isinstance(typ, types.Integer) and typ.bitwidth == 64:
+        out.append(int(value))
+    elif isinstance(typ, types.Float) and typ.bitwidth == 64:
+        out.append(float(value))
+    else:
+        raise TypeError(f"a state tuple's field of numba type {typ} cannot be passed by "
+                        "reference: one of an array, a 64-bit integer or float, or a named "
+                        "tuple of these")
 
-    def codegen(context, builder, signature, args):
-        ptr = cgutils.alloca_once(builder, context.get_value_type(tup))
-        builder.store(args[0], ptr)
-        return ptr
 
-    return TupleRef(tup)(tup), codegen
+def _native_words(llvm_type) -> int:
+    """The number of 8-byte words of ``llvm_type``, which must hold nothing else."""
+    if isinstance(llvm_type, (ir.LiteralStructType, ir.IdentifiedStructType)):
+        return sum(_native_words(t) for t in llvm_type.elements)
+    if isinstance(llvm_type, ir.ArrayType):
+        return llvm_type.count * _native_words(llvm_type.element)
+    if isinstance(llvm_type, ir.PointerType) or llvm_type in (ir.IntType(64), ir.DoubleType()):
+        return 1
+    raise TypeError(f"native field {llvm_type} is not an 8-byte word")
+
+
+@functools.lru_cache(maxsize=64)
+def _checked_type(tuple_type) -> tuple[TupleRef, int]:
+    """``TupleRef(tuple_type)`` and the number of words of the structure, once numba's data
+    model is seen to lay it out as 8-byte words without padding."""
+    from numba.core.registry import cpu_target
+    context = cpu_target.target_context
+    llvm_type = context.get_value_type(tuple_type)
+    count = _native_words(llvm_type)
+    if context.get_abi_sizeof(llvm_type) != 8 * count:
+        raise TypeError(f"{tuple_type} is not laid out as 8-byte words")
+    return TupleRef(tuple_type), count
+
+
+class Reference:
+    """A reference to the named tuple ``tup`` for the kernels' entries (module docstring)."""
+
+    __slots__ = ("tuple", "numba_type", "words", "address")
+
+    def __init__(self, tup):
+        tuple_type = typeof(tup)
+        if not isinstance(tuple_type, types.BaseNamedTuple):
+            raise TypeError(f"a reference is made to a named tuple, not {type(tup).__name__}")
+        values: list = []
+        _words(tup, tuple_type, values)
+        self.numba_type, count = _checked_type(tuple_type)
+        if len(values) != count:
+            raise TypeError(f"{tuple_type}: {len(values)} words written, numba's structure "
+                            f"has {count}")
+        self.tuple = tup
+        self.words = np.empty(count, np.int64)
+        floats = self.words.view(np.float64)
+        for k, w in enumerate(values):
+            if isinstance(w, float):
+                floats[k] = w
+            else:
+                self.words[k] = w
+        self.address = self.words.ctypes.data
+
+
+def reference(tup) -> Reference:
+    """A :class:`Reference` to the named tuple ``tup``."""
+    return Reference(tup)
+
+
+@typeof_impl.register(Reference)
+def _typeof_reference(value, context):
+    return value.numba_type
+
+
+@unbox(TupleRef)
+def _unbox_reference(typ, obj, c):
+    """The reference's pointer, from its ``address``."""
+    address = c.pyapi.object_getattr_string(obj, "address")
+    pointer = c.pyapi.long_as_voidptr(address)
+    c.pyapi.decref(address)
+    return NativeValue(c.builder.bitcast(pointer, c.context.get_value_type(typ)),
+                       is_error=c.pyapi.c_api_error())

@@ -177,11 +177,12 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel):
                 debris_contacts += 1
                 if best < 0 or work.slot_fn[kk] > work.slot_fn[best]:
                     best = kk
-        smp.contact_force[row, i, :] = 0.0
+        for c in range(3):  # loops, not slice assignments: far less code for numba to compile
+            smp.contact_force[row, i, c] = 0.0
+            smp.tangential_velocity[row, i, c] = 0.0
+            smp.friction_force[row, i, c] = 0.0
         smp.friction_state[row, i] = -1
         smp.friction_limit[row, i] = 0.0
-        smp.tangential_velocity[row, i, :] = 0.0
-        smp.friction_force[row, i, :] = 0.0
         if best < 0:
             continue
         local = best % s_count
@@ -261,4 +262,5 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel):
     smp.momentum[row, 2] = pz
     smp.count[0] = row + 1
     if row + 1 < smp.time.shape[0]:
-        smp.node_thread_force_peak[row + 1, :] = 0.0
+        for i in range(smp.node_thread_force_peak.shape[1]):
+            smp.node_thread_force_peak[row + 1, i] = 0.0

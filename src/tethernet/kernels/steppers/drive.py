@@ -21,14 +21,14 @@ semi-implicit    True     True     verlet.integrate_fixed, rkc.py's damping afte
 These are the kernels' entries, the only ones that Python calls and that take the model's state
 tuples (every other such kernel has no Python wrapper, ``kernels.kernel``): :func:`advance`
 for the compiled steppers, :func:`evaluate` and :func:`sample` for the scipy reference, the
-tests and the benchmarks.
+tests and the benchmarks. They take the tuples by reference (``refs.reference(system)``, and
+so on: one pointer each, ``kernels/refs.py``), and pass the references on.
 """
 
 from .. import kernel
 from ..layout import (BUFFER_FULL, CLOCK_STEP, CLOCK_TIME, DONE, FAIL_OTHER, FAIL_TIME,
                       FAIL_WHERE, PAIR_OVERFLOW, RHS_EVALUATIONS)
 from ..memory import find_candidates, update_memory
-from ..refs import by_reference
 from ..rhs import rhs
 from ..threads import count_snaps
 from .common import record_sample
@@ -77,10 +77,18 @@ def start(y, system, mem, work, st, fixed, split, parallel):
     return status
 
 
-@kernel
-def run_through(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp,
-                fixed, split, parallel):
-    """:func:`advance`, on references to the state tuples (``refs.by_reference``)."""
+@kernel(entry=True)
+def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp, fixed,
+            split, parallel):
+    """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
+    in ``stop_is_sample``; return a status code (``DONE``, ``BUFFER_FULL``, ``LOG_FULL``,
+    ``PAUSED`` or a negative failure). ``begin``: first :func:`start` the integration at
+    ``y`` (the first call of a run). ``system`` to ``smp``: references to the state tuples
+    (``refs.reference``). ``fixed``, ``split``, ``parallel``: the method's compile-time
+    switches (module docstring).
+
+    The one entry of the compiled steppers (numba compiles a kernel again into every kernel
+    that calls it, docs/notes.md, "Compile time")."""
     if begin:
         status = start(y, system, mem, work, st, fixed, split, parallel)
         if status != DONE:
@@ -104,27 +112,10 @@ def run_through(begin, stop_time, stop_is_sample, stop_index, y, system, mem, wo
 
 
 @kernel(entry=True)
-def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp, fixed,
-            split, parallel):
-    """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
-    in ``stop_is_sample``; return a status code (``DONE``, ``BUFFER_FULL``, ``LOG_FULL``,
-    ``PAUSED`` or a negative failure). ``begin``: first :func:`start` the integration at
-    ``y`` (the first call of a run). ``fixed``, ``split``, ``parallel``: the method's
-    compile-time switches (module docstring).
-
-    The one entry of the compiled steppers, with the stepping loops inlined: numba compiles
-    the code it reaches once, into this kernel (a kernel is compiled again into every kernel
-    that calls it, docs/notes.md, "Compile time")."""
-    return run_through(begin, stop_time, stop_is_sample, stop_index, y, by_reference(system),
-                       by_reference(mem), by_reference(work), by_reference(st),
-                       by_reference(smp), fixed, split, parallel)
-
-
-@kernel(entry=True)
 def evaluate(t, y, dydt, system, mem, work, split, parallel):
     """``dydt = f(t, y)`` (``rhs.rhs``), the self-contact candidates at ``y`` found first;
-    returns False where there are more than ``mem`` holds (nothing evaluated)."""
-    system, mem, work = by_reference(system), by_reference(mem), by_reference(work)
+    returns False where there are more than ``mem`` holds (nothing evaluated). ``system``,
+    ``mem``, ``work``: references (``refs.reference``)."""
     if system.self_contact and not find_candidates(y, system, mem, work):
         return False
     rhs(t, y, dydt, system, mem, work, None, split, parallel)
@@ -133,6 +124,6 @@ def evaluate(t, y, dydt, system, mem, work, split, parallel):
 
 @kernel(entry=True)
 def sample(t, y, system, mem, work, st, smp, split, parallel):
-    """Record the sample at ``(t, y)`` into the next row of ``smp`` (``common.record_sample``)."""
-    record_sample(t, y, by_reference(system), by_reference(mem), by_reference(work),
-                  by_reference(st), by_reference(smp), split, parallel)
+    """Record the sample at ``(t, y)`` into the next row of ``smp`` (``common.record_sample``);
+    ``system`` to ``smp``: references (``refs.reference``)."""
+    record_sample(t, y, system, mem, work, st, smp, split, parallel)
