@@ -2,7 +2,8 @@
 and is loaded after; an edited kernel source never loads a stale entry; nothing writable
 still runs; a run compiles its own method only; the stepper comes back to Python on a budget
 without changing a bit of what it computes; SIGINT and SIGTERM stop a run at once, keeping
-its samples; a tiny contact-event log never stalls a run."""
+its samples; a tiny contact-event log never stalls a run; the state tuples reach the kernels
+by reference."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from tethernet.drivers import compiled
 from tethernet.drivers.buffers import new_memory_and_work, new_samples, new_stepper
 from tethernet.kernels import KERNELS_DIR, kernel
 from tethernet.kernels.refs import TupleRef, reference
+from tethernet.kernels.steppers import drive
 from tethernet.model.system import assemble
 
 SRC = Path(tethernet.__file__).resolve().parents[1]
@@ -210,8 +212,9 @@ def test_a_signal_stops_the_run_at_once_and_keeps_its_samples(tmp_path, sig):
 
 def test_kernels_that_take_the_model_tuples_are_entries_or_internal():
     """The Python-callable kernels that take the model's state tuples are exactly the entries
-    of steppers/drive.py; every other such kernel has no Python wrapper and, called from
-    Python, raises a TypeError that says so (numba itself would crash)."""
+    of steppers/drive.py, and they refuse a tuple that is not a reference (before numba would
+    compile a variant by value); every other such kernel has no Python wrapper and, called
+    from Python, raises a TypeError that says so (numba itself would crash)."""
     import importlib
     import pkgutil
 
@@ -228,11 +231,18 @@ def test_kernels_that_take_the_model_tuples_are_entries_or_internal():
             if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == info.name:
                 code = obj.py_func.__code__
                 if MODEL_TUPLES & set(code.co_varnames[:code.co_argcount]):
-                    (internal if type(obj) is not CPUDispatcher else entries).add(name)
+                    internal_kernel = isinstance(obj, kernels._internal_dispatcher_class())
+                    (internal if internal_kernel else entries).add(name)
     assert entries == {"advance", "evaluate", "sample"}
     assert {"rhs", "update_memory", "integrate_to", "record_sample"} <= internal
     with pytest.raises(TypeError, match="compiled code only"):
         rhs(0.0, np.zeros(3), np.zeros(3), None, None, None, None, None, None)
+    model = assemble(tethernet.load_scenario("capture"))
+    mem, work = new_memory_and_work(model)
+    y = model.y0.copy()
+    with pytest.raises(TypeError, match=r"mem must be a reference.*reference\(mem\)"):
+        drive.evaluate(0.0, y, np.zeros_like(y), reference(model.system), mem,
+                       reference(work), None, None)
 
 
 class _Scalars(NamedTuple):
@@ -268,14 +278,14 @@ def _entry_with_reference(st):
 def test_a_reference_reads_every_field_and_writes_into_the_arrays():
     """``refs.reference``: the scalars, an array, a nested tuple of arrays (itself read as a
     reference) and one of scalars (by value) read as the tuple holds them, and an element
-    written through the reference is written in the caller's array; the kernels are compiled
-    for the reference, not for the tuple by value. A field of another type is refused, and
+    written through the reference is written in the caller's array; the entry is compiled for
+    the reference, not for the tuple by value. A field of another type is refused, and
     the tuples of the model all pass."""
     st = _Outer(3, 0.5, np.arange(4.0), _Inner(np.array([1.0, 2.0, 4.0]), np.zeros(2)),
                 _Scalars(10.0, 20.0))
     assert _entry_with_reference(reference(st)) == 7
     assert st.inner.b[1] == 6.0 + 3 + 0.5 + 20.0 + 4.0 and st.inner.b[0] == 0.0
-    (signature,) = _read_through.signatures
+    (signature,) = _entry_with_reference.signatures
     assert isinstance(signature[0], TupleRef)
     assert signature[0].tuple_type.instance_class is _Outer
     with pytest.raises(TypeError, match="cannot be passed by reference"):

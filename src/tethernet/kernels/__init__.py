@@ -158,6 +158,30 @@ def _internal_dispatcher_class():
     return InternalKernel
 
 
+@functools.cache
+def _entry_dispatcher_class():
+    """numba's dispatcher for an entry (``entry=True``) that takes the model's state tuples:
+    called with a tuple itself instead of a reference to it (``refs.reference``), it raises a
+    TypeError naming the parameter, before numba would compile a variant by value."""
+    from numba.core.registry import CPUDispatcher
+
+    from .refs import Reference
+
+    class EntryKernel(CPUDispatcher):
+        def __call__(self, *args, **kwargs):
+            code = self.py_func.__code__
+            for index, name in enumerate(code.co_varnames[:code.co_argcount]):
+                value = args[index] if index < len(args) else kwargs.get(name)
+                if name in MODEL_TUPLES and not isinstance(value, Reference):
+                    raise TypeError(
+                        f"{self.py_func.__module__}.{self.py_func.__qualname__}: {name} must "
+                        f"be a reference to the state tuple, tethernet.kernels.refs."
+                        f"reference({name}), not {type(value).__name__}")
+            return super().__call__(*args, **kwargs)
+
+    return EntryKernel
+
+
 # the parameter names of the model's state tuples (System, Memory, Work, Stepper, Samples,
 # Damping): a kernel that takes one is called from compiled code only, unless it is an entry
 MODEL_TUPLES = frozenset({"system", "mem", "work", "st", "smp", "damp"})
@@ -174,15 +198,15 @@ def kernel(fn=None, *, entry: bool = False, **options):
     right-hand-side evaluation of the paper's net.
 
     A kernel that takes one of the model's state tuples (a parameter named as in
-    :data:`MODEL_TUPLES`) is called from compiled code only: numba builds it no Python or C
-    wrapper, which for those tuples (about 150 arrays) is most of a small kernel's compile
-    time. The few that Python calls say ``entry=True`` (``steppers/drive.py``).
-
-    numba compiles every kernel into its own machine code and again into that of every kernel
-    that calls it (it links its callees in), so a kernel compiled apart costs once per caller
-    up the chain: the stepping loops are inlined (``inline="always"``) into the one entry,
-    ``drive.advance``, and what several places call (the right-hand side, the contact
-    memory's update) is one kernel (docs/notes.md, "Compile time").
+    :data:`MODEL_TUPLES`) receives them by reference (``refs.py``: one pointer each) and is
+    called from compiled code only: numba builds it no Python or C wrapper. The few that
+    Python calls say ``entry=True`` (``steppers/drive.py``) and are given
+    ``refs.reference(tuple)``. Such kernels are compiled apart, not inlined: a call costs a
+    few pointers, and numba would copy and type an inlined kernel's code at every call site
+    (``inline="always"`` stays for small helpers: the laws of scalars in the inner loops, a
+    body's pose, a few lines that read a tuple's fields). numba compiles every kernel into
+    its own machine code and again into that of every kernel that calls it (docs/notes.md,
+    "Compile time").
     """
     from numba import njit
 
@@ -190,8 +214,12 @@ def kernel(fn=None, *, entry: bool = False, **options):
 
     def decorate(f):
         parameters = set(f.__code__.co_varnames[:f.__code__.co_argcount])
-        if entry or not MODEL_TUPLES & parameters:
+        if not MODEL_TUPLES & parameters:
             dispatcher = njit(**options)(f)
+        elif entry:
+            dispatcher = _entry_dispatcher_class()(
+                py_func=f, locals={}, targetoptions={"nopython": True, **{
+                    k: v for k, v in options.items() if k != "cache"}})
         else:
             targetoptions = {k: v for k, v in options.items() if k != "cache"}
             dispatcher = _internal_dispatcher_class()(

@@ -1,0 +1,81 @@
+"""Where a cold compile goes: the kernels of one method compiled with an empty cache, and the
+seconds each took, exclusive of the kernels it compiled in turn (numba's ``numba:compile``
+events), with LLVM's share (optimisation and machine code, per code library).
+
+    python benchmarks/compile.py                  # dopri5
+    python benchmarks/compile.py --method semi-implicit --top 30
+
+The cache is a fresh temporary folder, so the figures are those of a first run on a new
+machine; nothing of the user's cache is read or written (docs/notes.md, "Compile time").
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import tempfile
+import time
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--method", default="dopri5",
+                   help="integrator.method: dopri5, dopri5-rkc or semi-implicit")
+    p.add_argument("--parallel", action="store_true", help="the parallel variant")
+    p.add_argument("--top", type=int, default=20, help="kernels listed (default 20)")
+    args = p.parse_args()
+    os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="tethernet-compile-")
+    os.environ.pop("TETHERNET_CACHE_DIR", None)
+
+    from numba.core import codegen, event
+
+    llvm = collections.defaultdict(float)
+    for name in ("_optimize_functions", "_optimize_final_module", "_finalize_final_module"):
+        original = getattr(codegen.CPUCodeLibrary, name)
+
+        def timed(self, *a, _original=original, _name=name, **k):
+            t0 = time.perf_counter()
+            try:
+                return _original(self, *a, **k)
+            finally:
+                llvm[_name] += time.perf_counter() - t0
+
+        setattr(codegen.CPUCodeLibrary, name, timed)
+
+    stack: list = []
+    own: dict = collections.defaultdict(float)
+    count: dict = collections.defaultdict(int)
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            f = ev.data["dispatcher"].py_func
+            stack.append([f"{f.__module__.rsplit('.', 1)[-1]}.{f.__name__}",
+                          time.perf_counter(), 0.0])
+
+        def on_end(self, ev):
+            name, t0, inner = stack.pop()
+            dt = time.perf_counter() - t0
+            own[name] += dt - inner
+            count[name] += 1
+            if stack:
+                stack[-1][2] += dt
+
+    t0 = time.perf_counter()
+    from tethernet.drivers.compiled import compile_kernels
+    imported = time.perf_counter() - t0
+    with event.install_listener("numba:compile", Listener()):
+        total = compile_kernels(args.method, args.parallel)
+    print(f"{args.method}{' parallel' if args.parallel else ''}: import {imported:.1f} s, "
+          f"compile {total:.1f} s, {len(own)} kernels, {sum(count.values())} compilations; "
+          f"LLVM {sum(llvm.values()):.1f} s (per-function passes "
+          f"{llvm['_optimize_functions']:.1f} s, whole-module passes "
+          f"{llvm['_optimize_final_module']:.1f} s, machine code "
+          f"{llvm['_finalize_final_module']:.1f} s)")
+    for name, seconds in sorted(own.items(), key=lambda kv: -kv[1])[:args.top]:
+        times = f" x{count[name]}" if count[name] > 1 else ""
+        print(f"{seconds:7.2f} s  {name}{times}")
+
+
+if __name__ == "__main__":
+    main()
