@@ -18,8 +18,8 @@ before). A field that is itself a named tuple of arrays (``Stepper.damp``) reads
 reference too; one of scalars (``Stepper.settings``) by value.
 
 Every field must be an array, a 64-bit integer or float, or such a named tuple: the native
-structure is then a sequence of 8-byte words with no padding (:func:`_words`, checked against
-numba's own data model when a reference's type is first made).
+structure is then a sequence of 8-byte words with no padding (:func:`_words`; each reference
+checks their number against the structure's size in numba's own data model).
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from llvmlite import ir
 from numba import typeof, types
 from numba.core.datamodel import models
 from numba.core.extending import (NativeValue, infer_getattr, lower_getattr_generic,
@@ -108,28 +107,14 @@ def _words(value, typ, out: list) -> None:
                         "tuple of these")
 
 
-def _native_words(llvm_type) -> int:
-    """The number of 8-byte words of ``llvm_type``, which must hold nothing else."""
-    if isinstance(llvm_type, (ir.LiteralStructType, ir.IdentifiedStructType)):
-        return sum(_native_words(t) for t in llvm_type.elements)
-    if isinstance(llvm_type, ir.ArrayType):
-        return llvm_type.count * _native_words(llvm_type.element)
-    if isinstance(llvm_type, ir.PointerType) or llvm_type in (ir.IntType(64), ir.DoubleType()):
-        return 1
-    raise TypeError(f"native field {llvm_type} is not an 8-byte word")
-
-
 @functools.lru_cache(maxsize=64)
 def _checked_type(tuple_type) -> tuple[TupleRef, int]:
-    """``TupleRef(tuple_type)`` and the number of words of the structure, once numba's data
-    model is seen to lay it out as 8-byte words without padding."""
+    """``TupleRef(tuple_type)`` and the size of the tuple's native structure in 8-byte words
+    (numba's data model; :func:`Reference` checks it against the words it writes)."""
     from numba.core.registry import cpu_target
     context = cpu_target.target_context
-    llvm_type = context.get_value_type(tuple_type)
-    count = _native_words(llvm_type)
-    if context.get_abi_sizeof(llvm_type) != 8 * count:
-        raise TypeError(f"{tuple_type} is not laid out as 8-byte words")
-    return TupleRef(tuple_type), count
+    size = context.get_abi_sizeof(context.get_value_type(tuple_type))
+    return TupleRef(tuple_type), size // 8 if size % 8 == 0 else -1
 
 
 class Reference:
@@ -145,8 +130,8 @@ class Reference:
         _words(tup, tuple_type, values)
         self.numba_type, count = _checked_type(tuple_type)
         if len(values) != count:
-            raise TypeError(f"{tuple_type}: {len(values)} words written, numba's structure "
-                            f"has {count}")
+            raise TypeError(f"{tuple_type}: {len(values)} words written, but numba's native "
+                            "structure is not as many 8-byte words")
         self.tuple = tup
         self.words = np.empty(count, np.int64)
         floats = self.words.view(np.float64)
