@@ -168,11 +168,17 @@ def _entry_dispatcher_class():
     from .refs import Reference
 
     class EntryKernel(CPUDispatcher):
-        def __call__(self, *args, **kwargs):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
             code = self.py_func.__code__
-            for index, name in enumerate(code.co_varnames[:code.co_argcount]):
+            self.tuple_parameters = tuple(
+                (index, name) for index, name in enumerate(code.co_varnames[:code.co_argcount])
+                if name in MODEL_TUPLES)
+
+        def __call__(self, *args, **kwargs):
+            for index, name in self.tuple_parameters:
                 value = args[index] if index < len(args) else kwargs.get(name)
-                if name in MODEL_TUPLES and not isinstance(value, Reference):
+                if not isinstance(value, Reference):
                     raise TypeError(
                         f"{self.py_func.__module__}.{self.py_func.__qualname__}: {name} must "
                         f"be a reference to the state tuple, tethernet.kernels.refs."
@@ -214,18 +220,15 @@ def kernel(fn=None, *, entry: bool = False, **options):
 
     def decorate(f):
         parameters = set(f.__code__.co_varnames[:f.__code__.co_argcount])
+        targetoptions = {"nopython": True, **{k: v for k, v in options.items() if k != "cache"}}
         if not MODEL_TUPLES & parameters:
             dispatcher = njit(**options)(f)
         elif entry:
-            dispatcher = _entry_dispatcher_class()(
-                py_func=f, locals={}, targetoptions={"nopython": True, **{
-                    k: v for k, v in options.items() if k != "cache"}})
+            dispatcher = _entry_dispatcher_class()(py_func=f, locals={},
+                                                   targetoptions=targetoptions)
         else:
-            targetoptions = {k: v for k, v in options.items() if k != "cache"}
-            dispatcher = _internal_dispatcher_class()(
-                py_func=f, locals={}, targetoptions={
-                    "nopython": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True,
-                    **targetoptions})
+            dispatcher = _internal_dispatcher_class()(py_func=f, locals={}, targetoptions={
+                **targetoptions, "no_cpython_wrapper": True, "no_cfunc_wrapper": True})
         if CACHE.path is not None:
             dispatcher._cache = _function_cache_class()(dispatcher.py_func)
         return dispatcher

@@ -13,6 +13,7 @@ the model's own contribution is measured, not hidden.
 """
 
 import math
+
 import numpy as np
 
 from . import kernel
