@@ -65,7 +65,7 @@ def check_resources(s: Scenario, out: Path) -> None:
     """Refuse a run whose net, stop times and sample buffer do not fit the memory, or whose
     samples (uncompressed) do not fit the free disk at ``out``."""
     ns = s.net.nodes_per_side
-    nodes, threads = ns * ns + 4, 2 * ns * (ns - 1) + 4
+    nodes, threads = s.net.sizes()
 
     def row_bytes(names) -> int:
         return sum(fixed + nodes * per_node + threads * per_thread
@@ -76,7 +76,8 @@ def check_resources(s: Scenario, out: Path) -> None:
     # runner.sample_rows) are left out
     buffer_rows = s.output.chunk_samples
     memory = {
-        f"net.nodes_per_side = {ns} gives {nodes} nodes: lower it": nodes * NODE_BYTES,
+        f"net.nodes_per_side = {ns} and net.thread_segments = {s.net.thread_segments} give "
+        f"{nodes} nodes: lower them": nodes * NODE_BYTES,
         f"duration = {s.duration:g} s with output.interval = {s.output.interval:g} s gives "
         f"{samples:.4g} samples: shorten duration or raise output.interval":
             samples * STOP_BYTES,

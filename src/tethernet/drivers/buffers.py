@@ -162,5 +162,6 @@ def new_writer(model: Model, path: Path) -> ResultsWriter:
         "thread_rest_length": (net.thread_rest_length, "m"),
         "thread_stiffness": (net.thread_stiffness, "N/m"),
         "beta": (np.array(model.system.beta), "s"),
-        "nodes_per_side": (np.array(net.nodes_per_side), "1")},
+        "nodes_per_side": (np.array(net.nodes_per_side), "1"),
+        "thread_segments": (np.array(net.thread_segments), "1")},
         sample_shapes(new_samples(model, 1)), sample_rows(model))

@@ -9,7 +9,10 @@ angular velocity ``omega`` (rad/s, body frame). Its equations (:func:`free_body_
     c' = v,   q' = 1/2 q (x) (0, omega),   M v' = F + M g,
     I omega' = tau - omega x (I omega),
 
-``F`` and ``tau`` (body frame) the contacts' force and torque about ``c``. A prescribed body
+``F`` and ``tau`` (body frame) the contacts' force and torque about ``c``; in orbit
+(``System.mean_motion`` not 0, orbit.py) ``M v'`` adds the Clohessy-Wiltshire force and
+``I omega'`` the terms of the frame's rotation and the gravity-gradient torque, ``omega`` being
+relative to Hill's frame. A prescribed body
 moves at the constant velocity ``v`` and spins at the constant world angular velocity ``w``
 about its centre: ``c(t) = c0 + v t``, ``q(t) = exp(w t / 2) (x) q0``.
 """
@@ -18,6 +21,7 @@ import math
 
 from . import kernel
 from .layout import BODY_ANGULAR_VELOCITY, BODY_CENTER, BODY_ORIENTATION, BODY_VELOCITY
+from .orbit import frame_angular_rate, hill_acceleration
 
 FIXED = 0
 FREE = 1
@@ -133,7 +137,8 @@ def point_velocity(vx, vy, vz, wx, wy, wz, rx, ry, rz):
 def free_body_rates(y, dydt, system, force, torque):
     """Write every free body's block of ``dydt`` (module docstring) from the contacts'
     ``force`` and ``torque`` about its centre (world frame, ``Work.body_force``,
-    ``body_torque``) and gravity; return the power of gravity on the bodies (W)."""
+    ``body_torque``), gravity and the orbit (orbit.py); return the power of gravity and of the
+    orbit's terms on the bodies (W)."""
     gx, gy, gz = system.gravity[0], system.gravity[1], system.gravity[2]
     power = 0.0
     for d in range(system.debris_motion.shape[0]):
@@ -159,6 +164,15 @@ def free_body_rates(y, dydt, system, force, torque):
         dydt[b + BODY_VELOCITY + 1] = force[d, 1] / m + gy
         dydt[b + BODY_VELOCITY + 2] = force[d, 2] / m + gz
         power += m * (gx * vx + gy * vy + gz * vz)
+        n = system.mean_motion
+        if n != 0.0:
+            ax, ay, az = hill_acceleration(n, system.orbit_axes, system.orbit_origin,
+                                           y[b + BODY_CENTER], y[b + BODY_CENTER + 1],
+                                           y[b + BODY_CENTER + 2], vx, vy, vz)
+            dydt[b + BODY_VELOCITY] += ax
+            dydt[b + BODY_VELOCITY + 1] += ay
+            dydt[b + BODY_VELOCITY + 2] += az
+            power += m * (ax * vx + ay * vy + az * vz)
         # I omega' = tau - omega x (I omega), in the body frame
         tx, ty, tz = rotate_back(uw, ux, uy, uz, torque[d, 0], torque[d, 1], torque[d, 2])
         inertia = system.debris_inertia[d]
@@ -168,6 +182,16 @@ def free_body_rates(y, dydt, system, force, torque):
         rx = tx - (wy * lz - wz * ly)
         ry = ty - (wz * lx - wx * lz)
         rz = tz - (wx * ly - wy * lx)
+        if n != 0.0:
+            axes = system.orbit_axes
+            ex, ey, ez = rotate_back(uw, ux, uy, uz, axes[0, 0], axes[0, 1], axes[0, 2])
+            nx, ny, nz = rotate_back(uw, ux, uy, uz, axes[2, 0], axes[2, 1], axes[2, 2])
+            fx, fy, fz, p_frame = frame_angular_rate(n, inertia, wx, wy, wz, ex, ey, ez,
+                                                     nx, ny, nz)
+            rx += fx
+            ry += fy
+            rz += fz
+            power += p_frame
         inverse = system.debris_inverse_inertia[d]
         for c in range(3):
             dydt[b + BODY_ANGULAR_VELOCITY + c] = (inverse[c, 0] * rx + inverse[c, 1] * ry

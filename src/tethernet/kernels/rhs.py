@@ -1,6 +1,7 @@
 """The right-hand side of the equations of motion (docs/model.md §5, paper Eq. 4): the sum of
-the force terms, each its own kernel -- the threads (threads.py), gravity and the applied
-forces (:func:`external_forces`), node-debris contact and self-contact (contact.py).
+the force terms, each its own kernel -- the threads (threads.py), gravity, the orbit's
+Clohessy-Wiltshire accelerations (orbit.py) and the applied forces (:func:`external_forces`),
+node-debris contact and self-contact (contact.py).
 
 ``rhs(t, y, dydt, system, mem, work, fixed, split, parallel)`` is a pure function of
 ``(t, y, mem)``: it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes
@@ -15,14 +16,18 @@ from .layout import (ENERGY_BRISTLE_RESET, ENERGY_CONTACT_DISSIPATED, ENERGY_EXT
                      ENERGY_THREAD_DISSIPATED, INT_PAIR_COUNT, SCALAR_CONTACT_ENERGY,
                      SCALAR_NEW_RATIO, SCALAR_TUNNEL_RATIO, bristle_offset, energy_offset,
                      velocity_offset)
+from .orbit import hill_acceleration
 from .threads import thread_forces, thread_forces_parallel
 
 
 @kernel
-def external_forces(t, pos_count, vel, system, force):
-    """Add gravity ``m g`` and the applied forces active at ``t``; return their power (W)."""
+def external_forces(t, pos, vel, system, force):
+    """Add gravity ``m g``, the orbit's ``m a`` (``orbit.hill_acceleration``, where
+    ``system.mean_motion`` is not 0) and the applied forces active at ``t``; return their power
+    (W)."""
     gx, gy, gz = system.gravity[0], system.gravity[1], system.gravity[2]
     power = 0.0
+    pos_count = pos.shape[0]
     if gx != 0.0 or gy != 0.0 or gz != 0.0:
         for i in range(pos_count):
             m = system.node_mass[i]
@@ -30,6 +35,16 @@ def external_forces(t, pos_count, vel, system, force):
             force[i, 1] += m * gy
             force[i, 2] += m * gz
             power += m * (gx * vel[i, 0] + gy * vel[i, 1] + gz * vel[i, 2])
+    if system.mean_motion != 0.0:
+        for i in range(pos_count):
+            m = system.node_mass[i]
+            ax, ay, az = hill_acceleration(system.mean_motion, system.orbit_axes,
+                                           system.orbit_origin, pos[i, 0], pos[i, 1],
+                                           pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2])
+            force[i, 0] += m * ax
+            force[i, 1] += m * ay
+            force[i, 2] += m * az
+            power += m * (ax * vel[i, 0] + ay * vel[i, 1] + az * vel[i, 2])
     for a in range(system.force_node.shape[0]):
         if system.force_start[a] <= t < system.force_end[a]:
             i = system.force_node[a]
@@ -71,7 +86,7 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel):
         p_thread = thread_forces(pos, vel, system.thread_i, system.thread_j,
                                  system.thread_rest_length, system.thread_stiffness, beta, force,
                                  work.tension)
-    p_ext = external_forces(t, n, vel, system, force)
+    p_ext = external_forces(t, pos, vel, system, force)
     p_contact = 0.0
     if system.debris_type.shape[0] > 0:
         p_debris, p_driven = debris_forces(t, pos, vel, y, dydt, bristle_offset(n), system, mem,

@@ -35,6 +35,9 @@ class System(NamedTuple):
     #                                  B threads across two parts are in both)
     class_start: np.ndarray          # (2 PARTS + 1,) int: where each class begins
     gravity: np.ndarray              # (3,) m/s^2
+    mean_motion: float               # rad/s of the reference orbit; 0: no orbit (orbit.py)
+    orbit_origin: np.ndarray         # (3,) m, the world point on the reference orbit
+    orbit_axes: np.ndarray           # (3, 3) rows: radial, along-track, orbit normal (world)
     force_node: np.ndarray           # (M,) int
     force_value: np.ndarray          # (M, 3) N
     force_rate: np.ndarray           # (M, 3) N/s

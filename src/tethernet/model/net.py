@@ -1,7 +1,9 @@
-"""The lumped-parameter square net (docs/model.md §2-4, paper Eqs. 1-3 and Table 1).
+"""The lumped-parameter square net (docs/model.md §2-4, paper Eqs. 1-3 and Table 1), its
+threads optionally chains of masses (``net.thread_segments``, docs/model.md §14.5).
 
 Arrays here are 0-based; outputs label nodes and threads with the paper's 1-based numbers
-(node ``i`` in the paper is index ``i - 1``).
+(node ``i`` in the paper is index ``i - 1``). A chained net keeps the paper's nodes first, then
+the threads' interior nodes thread by thread; thread ``p``'s segments are ``p n .. p n + n - 1``.
 """
 
 from __future__ import annotations
@@ -26,9 +28,11 @@ class Net:
     ----------
     nodes_per_side : int
     node_count : int
-        ``Ns^2 + 4`` (net nodes, then the four corner masses).
+        ``Ns^2 + 4`` (net nodes, then the four corner masses), then the threads' interior
+        nodes of a chained net.
     thread_i, thread_j : (P,) int64
-        End nodes of each thread, directed from i to j (Eq. 1, then the corner threads).
+        End nodes of each thread, directed from i to j (Eq. 1, then the corner threads); of a
+        chained net, of each segment, thread by thread from its i end.
     thread_rest_length : (P,) float64
         Unstretched length ``l_p0``, m.
     thread_stiffness : (P,) float64
@@ -57,6 +61,8 @@ class Net:
     node_radius: np.ndarray
     deployed_position: np.ndarray
     is_net_node: np.ndarray  # (N,) bool: net (thread) node, not a corner mass
+    thread_segments: int = 1  # n: segments per thread (docs/model.md §14.5)
+    interior_node_count: int = 0  # the threads' interior nodes, P_paper (n - 1), numbered last
 
     @property
     def thread_count(self) -> int:
@@ -121,31 +127,69 @@ def corner_signs() -> tuple[tuple[int, int], ...]:
     return ((-1, -1), (1, -1), (-1, 1), (1, 1))
 
 
+def chain_topology(thread_i: np.ndarray, thread_j: np.ndarray, node_count: int,
+                   segments: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every thread ``i -> j`` of a net of ``node_count`` nodes split into ``segments``
+    segments through ``segments - 1`` new interior nodes (docs/model.md §14.5): thread ``p``'s
+    interior nodes are ``node_count + p (n - 1) ..`` from its ``i`` end, its segments
+    ``p n .. p n + n - 1``. Returns the segments' end nodes and each segment's thread."""
+    n = segments
+    p = len(thread_i)
+    chain = np.empty((p, n + 1), dtype=np.int64)
+    chain[:, 0] = thread_i
+    chain[:, n] = thread_j
+    chain[:, 1:n] = node_count + np.arange(p * (n - 1)).reshape(p, n - 1)
+    return chain[:, :-1].ravel(), chain[:, 1:].ravel(), np.repeat(np.arange(p), n)
+
+
+def chain_positions(position: np.ndarray, thread_i: np.ndarray, thread_j: np.ndarray,
+                    segments: int) -> np.ndarray:
+    """``position`` (N, 3) of the paper's nodes (or their velocities) with every thread's
+    interior nodes appended, evenly spaced on the straight line between its ends (or
+    interpolated linearly between the ends' velocities), in :func:`chain_topology`'s order."""
+    f = np.arange(1, segments)[None, :, None] / segments
+    a, b = position[thread_i][:, None, :], position[thread_j][:, None, :]
+    return np.concatenate([position, (a + f * (b - a)).reshape(-1, 3)])
+
+
 def build_net(cfg: NetConfig, materials: dict[str, Material]) -> Net:
-    """Build the net's constants from its configuration (docs/model.md §2-4, 6)."""
+    """Build the net's constants from its configuration (docs/model.md §2-4, 6, 14.5).
+
+    Threads as chains (``thread_segments = n``): each segment has the rest length ``l0 / n``,
+    the stiffness ``E A / (l0 / n) = n k`` and the mass ``m_t / n``, lumped half to each of its
+    ends like a thread's (Eq. 2), so an interior node carries ``m_t / n``; ``n = 1`` is the
+    paper's net."""
     ns = cfg.nodes_per_side
     n2 = ns * ns
-    node_count = n2 + 4
-    ti, tj = thread_topology(ns)
+    seg = cfg.thread_segments
+    paper_i, paper_j = thread_topology(ns)
+    interior = len(paper_i) * (seg - 1)
+    node_count = n2 + 4 + interior
+    ti, tj, parent = chain_topology(paper_i, paper_j, n2 + 4, seg)
     net_mat = materials[cfg.material]
-    inner = len(ti) - 4
-    rest = np.full(len(ti), cfg.mesh_length)
+    inner = len(paper_i) - 4
+    rest = np.full(len(paper_i), cfg.mesh_length)
     rest[inner:] = cfg.corner_thread_length
-    radius = np.full(len(ti), cfg.thread_radius)
+    radius = np.full(len(paper_i), cfg.thread_radius)
     radius[inner:] = cfg.corner_thread_radius
-    area = math.pi * radius**2
+    rest = rest[parent] / seg
+    area = math.pi * radius[parent]**2
     thread_mass = net_mat.density * area * rest
     stiffness = net_mat.young_modulus * area / rest
     node_mass = np.zeros(node_count)
     np.add.at(node_mass, ti, thread_mass / 2.0)
     np.add.at(node_mass, tj, thread_mass / 2.0)
-    node_mass[n2:] += cfg.corner_mass
-    node_material = tuple([cfg.material] * n2 + [cfg.corner_material] * 4)
+    node_mass[n2:n2 + 4] += cfg.corner_mass
+    node_material = tuple([cfg.material] * n2 + [cfg.corner_material] * 4
+                          + [cfg.material] * interior)
     density = np.array([materials[m].density for m in node_material])
     node_radius = np.cbrt(3.0 * node_mass / (4.0 * math.pi * density))
-    deployed = grid_positions(ns, cfg.mesh_length, cfg.corner_thread_length)
+    deployed = chain_positions(grid_positions(ns, cfg.mesh_length, cfg.corner_thread_length),
+                               paper_i, paper_j, seg)
+    is_net_node = np.ones(node_count, dtype=bool)
+    is_net_node[n2:n2 + 4] = False
     return Net(ns, node_count, ti, tj, rest, stiffness, thread_mass, node_mass, node_material,
-               node_radius, deployed, np.arange(node_count) < n2)
+               node_radius, deployed, is_net_node, seg, interior)
 
 
 def stiffness_matrix(net: Net, position: np.ndarray, dims: int = 3) -> scipy.sparse.csr_matrix:
@@ -219,7 +263,9 @@ def highest_natural_frequency_bound(net: Net) -> float:
 
 
 def initial_state(net: Net, cfg: NetConfig, init: InitialConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Initial positions and velocities (N, 3) per docs/model.md §11."""
+    """Initial positions and velocities (N, 3) per docs/model.md §11; a chained thread's
+    interior nodes evenly spaced on the straight line between its ends, their velocities
+    interpolated linearly between the ends' (docs/model.md §14.5)."""
     pos = grid_positions(net.nodes_per_side, init.fold * cfg.mesh_length,
                          init.fold * cfg.corner_thread_length)
     pos += np.asarray(init.center, dtype=float)
@@ -231,4 +277,8 @@ def initial_state(net: Net, cfg: NetConfig, init: InitialConfig) -> tuple[np.nda
     cmv = init.corner_mass_velocity
     for k, (sx, sy) in enumerate(corner_signs()):
         vel[net.corner_masses[k]] += (sx * cmv[0], sy * cmv[1], cmv[2])
+    if net.thread_segments > 1:
+        paper_i, paper_j = thread_topology(net.nodes_per_side)
+        pos = chain_positions(pos, paper_i, paper_j, net.thread_segments)
+        vel = chain_positions(vel, paper_i, paper_j, net.thread_segments)
     return pos, vel

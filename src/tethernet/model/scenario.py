@@ -63,7 +63,8 @@ FRACTION = _check(_fraction, "a number in (0, 1]")
 @dataclass(frozen=True)
 class NetConfig:
     """The square net (docs/model.md §2-4): ``Ns`` nodes per side, mesh length, threads, corner
-    masses."""
+    masses; ``thread_segments = n`` makes every thread a chain of ``n`` segments through
+    ``n - 1`` interior nodes (docs/model.md §14.5; 1, the paper's net, by default)."""
 
     nodes_per_side: int = field(default=6, metadata=_check(_at_least_2, "an integer >= 2"))
     mesh_length: float = field(default=1.0, metadata=POSITIVE)  # l0, m
@@ -76,6 +77,15 @@ class NetConfig:
         default="auto", metadata=_check(_non_negative, '"auto" or a number >= 0 (s)'))
     material: str = "kevlar"
     corner_material: str = "aluminium"
+    thread_segments: int = field(default=1, metadata=_check(lambda v: v >= 1,
+                                                            "an integer >= 1"))
+
+    def sizes(self) -> tuple[int, int]:
+        """The net's node and thread (segment) counts: ``Ns^2 + 4 + P (n - 1)`` and ``P n``,
+        ``P = 2 Ns (Ns - 1) + 4`` the paper's threads."""
+        ns, n = self.nodes_per_side, self.thread_segments
+        threads = 2 * ns * (ns - 1) + 4
+        return ns * ns + 4 + threads * (n - 1), threads * n
 
 
 @dataclass(frozen=True)
@@ -101,6 +111,35 @@ class EnvironmentConfig:
     """Uniform gravity (m/s^2); zero in the base orbital-frame model."""
 
     gravity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+# the Earth's gravitational parameter (m^3/s^2) and equatorial radius (m), docs/model.md §14.4
+MU_EARTH = 3.986004418e14
+R_EARTH = 6378.137e3
+
+
+@dataclass(frozen=True)
+class OrbitConfig:
+    """Relative orbital motion (docs/model.md §14.4): the world frame taken as Hill's frame of a
+    circular reference orbit, of ``altitude`` (m above the Earth's equatorial radius, mean
+    motion ``sqrt(mu / (R_E + altitude)^3)``) or ``mean_motion`` (rad/s); neither (the default)
+    is no orbit. ``origin`` is the world point on the reference orbit; ``radial`` (outward) and
+    ``along_track`` are Hill's x and y axes as world directions, orthogonal (the orbit normal is
+    ``radial x along_track``)."""
+
+    altitude: float | None = field(default=None, metadata=POSITIVE)  # m
+    mean_motion: float | None = field(default=None, metadata=POSITIVE)  # rad/s
+    origin: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m
+    radial: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])
+    along_track: list[float] = field(default_factory=lambda: [0.0, 1.0, 0.0])
+
+    def rate(self) -> float:
+        """The mean motion ``n`` (rad/s), 0 without an orbit."""
+        if self.mean_motion is not None:
+            return self.mean_motion
+        if self.altitude is not None:
+            return math.sqrt(MU_EARTH / (R_EARTH + self.altitude) ** 3)
+        return 0.0
 
 
 @dataclass(frozen=True)
@@ -292,6 +331,7 @@ class Scenario:
     net: NetConfig = field(default_factory=NetConfig)
     initial: InitialConfig = field(default_factory=InitialConfig)
     environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
+    orbit: OrbitConfig = field(default_factory=OrbitConfig)
     applied_forces: list[AppliedForce] = field(default_factory=list)
     debris: list[DebrisConfig] = field(default_factory=list)
     contact: ContactConfig = field(default_factory=ContactConfig)
@@ -485,6 +525,22 @@ def _either(choices) -> str:
     return ", ".join(quoted[:-1]) + " or " + quoted[-1]
 
 
+def _check_orbit(o: OrbitConfig) -> None:
+    """One of ``altitude`` and ``mean_motion``; Hill's axes orthogonal directions."""
+    if o.altitude is not None and o.mean_motion is not None:
+        raise ScenarioError(f"orbit.mean_motion = {o.mean_motion!r} is not allowed with "
+                            f"orbit.altitude = {o.altitude!r}: give one of the two")
+    _vector("orbit.origin", o.origin)
+    _vector("orbit.radial", o.radial, unit=True)
+    _vector("orbit.along_track", o.along_track, unit=True)
+    r, t = (math.sqrt(sum(x * x for x in v)) for v in (o.radial, o.along_track))
+    cosine = sum(a * b for a, b in zip(o.radial, o.along_track)) / (r * t)
+    if abs(cosine) > 1e-9:
+        raise ScenarioError(f"orbit.along_track = {o.along_track!r} is not allowed: expected a "
+                            f"direction orthogonal to orbit.radial = {o.radial!r} (their "
+                            f"cosine is {cosine:.3g})")
+
+
 def _check_body(k: int, d: DebrisConfig) -> None:
     """The motion's fields of ``debris[k]``: what each motion needs, and nothing it would
     ignore; a mass and an inertia that a body can have."""
@@ -542,6 +598,7 @@ def validate(s: Scenario) -> Scenario:
               "environment.gravity"):
         sec, name = p.split(".")
         _vector(p, getattr(getattr(s, sec), name))
+    _check_orbit(s.orbit)
     mats = s.material_table()
     allowed = ", ".join(sorted(mats))
     for where, name in (("net.material", s.net.material),
@@ -554,7 +611,7 @@ def validate(s: Scenario) -> Scenario:
         if len(p.materials) != 2 or any(m not in mats for m in p.materials):
             raise ScenarioError(f"contact_pairs[{k}].materials = {p.materials!r} is not allowed: "
                                 f"expected two known materials ({allowed})")
-    node_count = s.net.nodes_per_side ** 2 + 4
+    node_count = s.net.sizes()[0]
     for k, f in enumerate(s.applied_forces):
         _vector(f"applied_forces[{k}].force", f.force)
         _vector(f"applied_forces[{k}].rate", f.rate)

@@ -15,7 +15,7 @@ from ..kernels.state import System, net_parts
 from .materials import Material, effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
 from .rigid import angular_velocity_of, inertia_of, mass_of, orientation_of, rotation_matrix
-from .scenario import Scenario, ScenarioError
+from .scenario import OrbitConfig, Scenario, ScenarioError
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,13 @@ def _unit(v) -> np.ndarray:
 # idle cores, a whole right-hand side: 81 x 81 net, 12 964 threads, 165 -> 136 us; 41 x 41,
 # 3 284 threads, 39.8 -> 40.3 us; 21 x 21 slower)
 PARALLEL_THREADS_MIN = 8000
+
+
+def hill_axes(orbit: OrbitConfig) -> np.ndarray:
+    """(3, 3): Hill's radial, along-track and orbit-normal unit axes in world coordinates, one
+    per row (docs/model.md §14.4)."""
+    radial, along = _unit(orbit.radial), _unit(orbit.along_track)
+    return np.array([radial, along, np.cross(radial, along)])
 
 
 def _stiffness_materials(a: Material, b: Material, factor_a: float, factor_b: float,
@@ -180,7 +187,7 @@ def assemble(s: Scenario, net: Net | None = None,
     m_forces = len(s.applied_forces)
     cylinders = [k for k, d in enumerate(s.debris) if d.type == "cylinder"]
     # closure: the corner masses about the first cylinder's axis (a net with corner masses)
-    has_corners = net.node_count == net.nodes_per_side ** 2 + 4
+    has_corners = net.node_count == net.nodes_per_side ** 2 + 4 + net.interior_node_count
     closure = cylinders[0] if cylinders and has_corners else -1
     closure_radius = s.debris[closure].radius if closure >= 0 else 0.0
 
@@ -200,6 +207,8 @@ def assemble(s: Scenario, net: Net | None = None,
                              and len(net.thread_i) >= PARALLEL_THREADS_MIN),
         **net_parts(n, net.thread_i, net.thread_j),
         gravity=np.asarray(s.environment.gravity, dtype=float),
+        mean_motion=float(s.orbit.rate()), orbit_origin=np.asarray(s.orbit.origin, dtype=float),
+        orbit_axes=hill_axes(s.orbit),
         force_node=np.array([f.node - 1 for f in s.applied_forces], dtype=np.int64),
         force_value=np.array([f.force for f in s.applied_forces], dtype=float).reshape(m_forces, 3),
         force_rate=np.array([f.rate for f in s.applied_forces], dtype=float).reshape(m_forces, 3),

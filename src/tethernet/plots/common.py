@@ -107,12 +107,27 @@ def collect_runs(results, others=None, label: str | None = None) -> list[tuple[s
 # ---------------------------------------------------------------- node numbers
 
 def node_total(results) -> int:
-    """Number of nodes, net nodes and corner masses."""
+    """Number of nodes: net nodes, corner masses and a chained net's interior nodes."""
     return len(results.net["node_mass"])
 
 
 def nodes_per_side(results) -> int:
     return int(np.asarray(results.net["nodes_per_side"]).reshape(-1)[0])
+
+
+def thread_segments(results) -> int:
+    """Segments per thread (``net.thread_segments``; 1 in files written before chains)."""
+    if "thread_segments" not in results.net:
+        return 1
+    return int(np.asarray(results.net["thread_segments"]).reshape(-1)[0])
+
+
+def corner_mass_mask(results) -> np.ndarray:
+    """(N,) bool: the four corner masses, 0-based ``Ns^2 .. Ns^2 + 3``; a chained net's
+    interior nodes, numbered after them (docs/model.md §14.5), are net nodes."""
+    ns2 = nodes_per_side(results) ** 2
+    k = np.arange(node_total(results))
+    return (k >= ns2) & (k < ns2 + 4)
 
 
 def node_indices(results, nodes) -> list[int]:
@@ -128,7 +143,8 @@ def node_indices(results, nodes) -> list[int]:
         if isinstance(k, bool) or not isinstance(k, Integral) or not 1 <= k <= n:
             raise ValueError(f"node {k!r} does not exist: node numbers are the paper's "
                              f"1-based numbers, 1 to {n} (net nodes 1 to {ns2}, then the "
-                             f"corner masses)")
+                             f"corner masses" + (", then the threads' interior nodes)"
+                                                 if n > ns2 + 4 else ")"))
     return [int(k) - 1 for k in nodes]
 
 
@@ -164,9 +180,15 @@ def diagonal_nodes(ns: int, count: int) -> list[int]:
 
 
 def node_name(results, k: int) -> str:
-    """``"node 15"`` or ``"node 37 (corner mass)"`` for 0-based index ``k``."""
+    """``"node 15"``, ``"node 37 (corner mass)"`` or ``"node 41 (interior of thread 1)"``
+    for 0-based index ``k``."""
     ns2 = nodes_per_side(results) ** 2
-    return f"node {k + 1}" + (" (corner mass)" if k >= ns2 else "")
+    if k < ns2:
+        return f"node {k + 1}"
+    if k < ns2 + 4:
+        return f"node {k + 1} (corner mass)"
+    thread = (k - ns2 - 4) // (thread_segments(results) - 1) + 1
+    return f"node {k + 1} (interior of thread {thread})"
 
 
 # ---------------------------------------------------------------- partial reads

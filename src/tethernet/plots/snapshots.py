@@ -9,8 +9,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-from .common import (RUN_COLORS, collect_runs, debris_points, draw_debris, nearest_sample,
-                     node_indices, nodes_per_side, run_label, save)
+from .common import (RUN_COLORS, collect_runs, corner_mass_mask, debris_points, draw_debris,
+                     nearest_sample, node_indices, run_label, save)
 
 
 def default_times(t_end: float) -> list[float]:
@@ -65,7 +65,7 @@ def snapshots(results, out_path, nodes=None, *, times=None, other=None, others=N
         times = list({nearest_sample(time, t): t for t in reversed(times)}.values())[::-1]
     thread_i = results.net["thread_i"] - 1
     thread_j = results.net["thread_j"] - 1
-    ns2 = nodes_per_side(results) ** 2
+    corner = corner_mass_mask(results)
     debris = results.scenario.debris
 
     # read the snapshots first: the axis limits are common to all panels
@@ -91,8 +91,8 @@ def snapshots(results, out_path, nodes=None, *, times=None, other=None, others=N
             segs = np.stack([pos[thread_i], pos[thread_j]], axis=1)
             ax.add_collection3d(Line3DCollection(segs, colors=color, linewidths=0.8,
                                                  label=lab if len(runs) > 1 else None))
-            ax.scatter(*pos[:ns2].T, s=5, color=color, depthshade=False)
-            ax.scatter(*pos[ns2:].T, s=28, color=color, edgecolors="k", linewidths=0.5,
+            ax.scatter(*pos[~corner].T, s=5, color=color, depthshade=False)
+            ax.scatter(*pos[corner].T, s=28, color=color, edgecolors="k", linewidths=0.5,
                        depthshade=False)
         for k in annotate:
             ax.text(*frame[0][2][k], f" {k + 1}", fontsize=7)

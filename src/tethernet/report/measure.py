@@ -151,11 +151,10 @@ def symmetry_error(results) -> tuple[float, float]:
     square's reflections (x -> -x, y -> -y, x <-> y), over all nodes and samples, and the time
     where it occurs."""
     ns = int(np.asarray(results.net["nodes_per_side"]).reshape(-1)[0])
-    n = len(results.net["node_mass"])
     ns2 = ns * ns
     idx = np.arange(ns2)
     r, c = idx // ns, idx % ns
-    corner = np.arange(ns2, n)  # 37 (-,-), 38 (+,-), 39 (-,+), 40 (+,+)
+    corner = np.arange(ns2, ns2 + 4)  # 37 (-,-), 38 (+,-), 39 (-,+), 40 (+,+)
     maps = {
         "x": (np.concatenate([r * ns + (ns - 1 - c), ns2 + np.array([1, 0, 3, 2])]),
               np.array([-1.0, 1.0, 1.0])),
@@ -164,7 +163,7 @@ def symmetry_error(results) -> tuple[float, float]:
         "xy": (np.concatenate([c * ns + r, ns2 + np.array([0, 2, 1, 3])]), None),
     }
     assert len(corner) == 4
-    pos = results.node_position  # deployment: small
+    pos = results.node_position[:, :ns2 + 4]  # deployment: small; the paper's nodes
     worst, when = 0.0, math.nan
     for key, (perm, sign) in maps.items():
         if key == "xy":
@@ -257,7 +256,8 @@ def corner_mass_collision(results) -> float:
     """First contact between two corner masses (s), or nan."""
     ev = results.contact_events
     ns2 = int(np.asarray(results.net["nodes_per_side"]).reshape(-1)[0]) ** 2
-    m = (ev["body_a"] > ns2) & (ev["body_b"] > ns2)
+    corner = [(ev[k] > ns2) & (ev[k] <= ns2 + 4) for k in ("body_a", "body_b")]
+    m = corner[0] & corner[1]
     return float(np.min(ev["onset_s"][m])) if np.any(m) else math.nan
 
 

@@ -41,7 +41,7 @@ import h5py
 import numpy as np
 
 from ..model.outputs import CONTACT_EVENT_DOC as EVENT_DOC, SAMPLE_FIELDS
-from ..plots.common import nodes_per_side
+from ..plots.common import corner_mass_mask
 from ..results import debris_at, moving_debris
 from ._common import BLOCK_ROWS, debris_extent, debris_mesh, sample_times
 
@@ -92,11 +92,10 @@ def export_vtk(results, out_dir, every: int = 1, name: str | None = None,
     tj = np.asarray(results.net["thread_j"], np.int64) - 1
     lines = np.stack([ti, tj], axis=1)
     n_nodes = len(results.net["node_mass"])
-    ns2 = nodes_per_side(results) ** 2
     static = {"mass": np.asarray(results.net["node_mass"], float),
               "radius": np.asarray(results.net["node_radius"], float),
               "node": np.arange(1, n_nodes + 1, dtype=np.int32),
-              "corner_mass": (np.arange(n_nodes) >= ns2).astype(np.int32)}
+              "corner_mass": corner_mass_mask(results).astype(np.int32)}
     thread_numbers = np.arange(1, len(ti) + 1, dtype=np.int32)
     names = set(results.sample_names)
     width = max(6, len(str(len(time) - 1)))

@@ -23,7 +23,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-from ..plots.common import EVENT_STYLES, debris_points, draw_debris, nodes_per_side, run_label
+from ..plots.common import (EVENT_STYLES, corner_mass_mask, debris_points, draw_debris,
+                            nodes_per_side, run_label)
 from ..results import debris_at, moving_debris
 from ._common import FrameReader, debris_extent, event_states, pick_rows, sample_times, scan
 
@@ -60,6 +61,7 @@ class NetAnimation:
         self.time = sample_times(results)
         self.dpi = float(dpi)
         self.ns2 = nodes_per_side(results) ** 2
+        self.corner = corner_mass_mask(results)
         ti = np.asarray(results.net["thread_i"], np.int64) - 1
         tj = np.asarray(results.net["thread_j"], np.int64) - 1
         self.ends = (ti, tj)
@@ -135,8 +137,8 @@ class NetAnimation:
         self.threads.set_segments(np.stack([pos[ti], pos[tj]], axis=1))
         tension = d.get("thread_tension", np.zeros(len(ti)))
         self.threads.set_array(np.asarray(tension, float))
-        self.net_nodes.set_data_3d(*pos[:self.ns2].T)
-        self.corners.set_data_3d(*pos[self.ns2:].T)
+        self.net_nodes.set_data_3d(*pos[~self.corner].T)
+        self.corners.set_data_3d(*pos[self.corner].T)
         if "contact_force" in d:
             touch = pos[d["contact_force"][:, 0] > 0]
         else:

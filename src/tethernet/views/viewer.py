@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plots.common import nodes_per_side, run_label
+from ..plots.common import corner_mass_mask, nodes_per_side, run_label, thread_segments
 from ..results import debris_at, moving_debris
 from ._common import (FrameReader, debris_extent, debris_mesh, event_caption, nearest_rows,
                       sample_times, scan)
@@ -73,15 +73,18 @@ def shown_net(results, max_side: int = MAX_SIDE) -> Shown:
     ns = nodes_per_side(results)
     ti = np.asarray(results.net["thread_i"], np.int64) - 1
     tj = np.asarray(results.net["thread_j"], np.int64) - 1
-    n_nodes = len(results.net["node_mass"])
     ns2 = ns * ns
-    corners = np.arange(ns2, n_nodes)
+    corners = np.flatnonzero(corner_mass_mask(results))
     if ns <= max_side:
         p = np.arange(len(ti))
-        return Shown(ti, tj, p, p, np.arange(ns2), corners, 1)
+        net_nodes = np.flatnonzero(~corner_mass_mask(results))
+        return Shown(ti, tj, p, p, net_nodes, corners, 1)
+    # the paper's threads, each standing for its segments (docs/model.md §14.5)
+    seg = thread_segments(results)
+    paper_i, paper_j = ti[::seg], tj[seg - 1::seg]
     stride = math.ceil((ns - 1) / max(max_side - 1, 1))
     keep = sorted(set(range(0, ns, stride)) | {ns - 1})
-    lookup = {(min(i, j), max(i, j)): p for p, (i, j) in enumerate(zip(ti, tj))}
+    lookup = {(min(i, j), max(i, j)): p for p, (i, j) in enumerate(zip(paper_i, paper_j))}
     a, b, groups = [], [], []
     for fixed in keep:
         for k0, k1 in itertools.pairwise(keep):
@@ -89,13 +92,13 @@ def shown_net(results, max_side: int = MAX_SIDE) -> Shown:
             for first, step in ((fixed * ns, 1), (fixed, ns)):
                 a.append(first + k0 * step)
                 b.append(first + k1 * step)
-                groups.append([lookup[(first + k * step, first + (k + 1) * step)]
-                               for k in range(k0, k1)])
-    for p in range(len(ti)):  # corner threads (not between two net nodes)
-        if ti[p] >= ns2 or tj[p] >= ns2:
-            a.append(int(ti[p]))
-            b.append(int(tj[p]))
-            groups.append([p])
+                groups.append([seg * lookup[(first + k * step, first + (k + 1) * step)] + s
+                               for k in range(k0, k1) for s in range(seg)])
+    for p in range(len(paper_i)):  # corner threads (not between two net nodes)
+        if paper_i[p] >= ns2 or paper_j[p] >= ns2:
+            a.append(int(paper_i[p]))
+            b.append(int(paper_j[p]))
+            groups.append([seg * p + s for s in range(seg)])
     lengths = np.array([len(g) for g in groups])
     starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     net_nodes = np.array([r * ns + c for r in keep for c in keep], dtype=np.int64)
