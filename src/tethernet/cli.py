@@ -61,6 +61,10 @@ def _print_summary(summary: dict, stream=sys.stdout) -> None:
         f"events          first contact {fmt(ev.get('first_contact'), ' s')}, closure "
         f"{fmt(ev.get('closure'), ' s')}, re-opening {fmt(ev.get('reopen'), ' s')}",
     ]
+    if ev.get("closing_started") is not None:
+        lines.append(f"closing         started {fmt(ev.get('closing_started'), ' s')}, mouth "
+                     f"closed {fmt(ev.get('mouth_closed'), ' s')}, locked "
+                     f"{fmt(ev.get('closing_locked'), ' s')}")
     if summary.get("message"):
         lines.append(f"message         {summary['message']}")
     print("\n".join(lines), file=stream)

@@ -25,7 +25,7 @@ SAMPLE_BYTES = {
     "node_thread_force_peak": (0, 8, 0), "contact_force": (0, 24, 0),
     "friction_state": (0, 1, 0), "friction_limit": (0, 8, 0),
     "tangential_velocity": (0, 24, 0), "friction_force": (0, 24, 0), "energy": (56, 0, 0),
-    "momentum": (24, 0, 0), "contact_count": (16, 0, 0)}
+    "momentum": (24, 0, 0), "contact_count": (16, 0, 0), "line_state": (24, 0, 0)}
 
 
 def _gb(nbytes: float) -> str:

@@ -38,7 +38,7 @@ def new_memory_and_work(model: Model, log_capacity: int | None = None):
         log_capacity = model.scenario.output.event_log_capacity
     return (new_memory(n, slots, pair_capacity(n), log_capacity, candidate_capacity(n)),
             new_work(n, model.net.thread_count, slots, pair_capacity(n),
-                     len(model.scenario.debris)))
+                     len(model.scenario.debris), len(model.system.line_length)))
 
 
 def time_step(model: Model) -> float:
@@ -113,7 +113,8 @@ def new_samples(model: Model, rows: int) -> Samples:
         friction_force=z((rows, n, 3)), energy=z((rows, layout.SAMPLE_ENERGY_COUNT)),
         momentum=z((rows, 3)), contact_count=z((rows, 2), np.int64),
         body_position=z((rows, d, 3)), body_orientation=z((rows, d, 4)),
-        body_velocity=z((rows, d, 3)), body_angular_velocity=z((rows, d, 3)))
+        body_velocity=z((rows, d, 3)), body_angular_velocity=z((rows, d, 3)),
+        line_state=z((rows, len(model.system.line_length), 3)))
 
 
 def sample_rows(model: Model) -> int:

@@ -123,6 +123,9 @@ def summary_attrs(model: Model, st, mem, wall: float) -> dict[str, Any]:
             "event_first_contact": float(mem.events[layout.EVENT_FIRST_CONTACT]),
             "event_closure": float(mem.events[layout.EVENT_CLOSURE]),
             "event_reopen": float(mem.events[layout.EVENT_REOPEN]),
+            "event_closing_started": float(mem.events[layout.EVENT_CLOSING_STARTED]),
+            "event_mouth_closed": float(mem.events[layout.EVENT_MOUTH_CLOSED]),
+            "event_closing_locked": float(mem.events[layout.EVENT_CLOSING_LOCKED]),
             "max_simultaneous_contacts": int(mem.stats[layout.STAT_MOST]),
             "contact_count": int(mem.stats[layout.STAT_BEGUN])}
 

@@ -63,7 +63,10 @@ COUNTER_COUNT = 7
 EVENT_FIRST_CONTACT = 0
 EVENT_CLOSURE = 1
 EVENT_REOPEN = 2
-EVENT_COUNT = 3
+EVENT_CLOSING_STARTED = 3   # the closing line's winches start (lines.py)
+EVENT_MOUTH_CLOSED = 4      # its length falls to System.closing_length
+EVENT_CLOSING_LOCKED = 5    # its natural length reaches the lock length
+EVENT_COUNT = 6
 
 # --- Memory.stats
 STAT_BEGUN = 0            # contacts begun

@@ -22,6 +22,7 @@ from .laws import BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, hysteresis_lambda, t
 from .broadphase import find_contacts
 from .bodies import debris_pose, normalise_orientations
 from .contact import find_pair, pair_hertz_stiffness
+from .lines import closing_events
 from .layout import (ENERGY_BRISTLE_RESET, EVENT_CLOSURE, EVENT_FIRST_CONTACT, EVENT_REOPEN,
                      FAIL_OTHER, FAIL_TIME, FAIL_VALUE, FAIL_WHERE, INT_PAIR_COUNT,
                      INT_TUNNEL_NODE, INT_TUNNEL_OTHER, OK, PAIR_OVERFLOW, SCALAR_TUNNEL_DEPTH,
@@ -177,6 +178,7 @@ def update_memory(t, t_prev, y, system, mem, work, fail, atol):
     if current > mem.stats[STAT_MOST]:
         mem.stats[STAT_MOST] = current
     _closure_events(t, y, system, mem)
+    closing_events(t, y, system, mem.events)
     if work.scalars[SCALAR_TUNNEL_RATIO] > 1.0:
         fail[FAIL_TIME] = t
         fail[FAIL_WHERE] = work.ints[INT_TUNNEL_NODE]

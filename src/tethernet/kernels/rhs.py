@@ -16,6 +16,7 @@ from .layout import (ENERGY_BRISTLE_RESET, ENERGY_CONTACT_DISSIPATED, ENERGY_EXT
                      ENERGY_THREAD_DISSIPATED, INT_PAIR_COUNT, SCALAR_CONTACT_ENERGY,
                      SCALAR_NEW_RATIO, SCALAR_TUNNEL_RATIO, bristle_offset, energy_offset,
                      velocity_offset)
+from .lines import line_forces
 from .orbit import hill_acceleration
 from .threads import thread_forces, thread_forces_parallel
 
@@ -87,6 +88,10 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel):
                                  system.thread_rest_length, system.thread_stiffness, beta, force,
                                  work.tension)
     p_ext = external_forces(t, pos, vel, system, force)
+    if system.line_length.shape[0] > 0:
+        p_line, p_winch = line_forces(t, pos, vel, system, mem.events, force, work.line_state)
+        p_thread += p_line
+        p_ext += p_winch
     p_contact = 0.0
     if system.debris_type.shape[0] > 0:
         p_debris, p_driven = debris_forces(t, pos, vel, y, dydt, bristle_offset(n), system, mem,

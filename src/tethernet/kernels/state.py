@@ -90,6 +90,18 @@ class System(NamedTuple):
     corner_mass: np.ndarray          # (4,) int node indices
     closure_radius: float            # m
     reopen_radius: float             # m
+    # lines (lines.py): massless, tension-only, over frictionless pulleys at the nodes
+    line_start: np.ndarray           # (Lc + 1,) int: line l's nodes are line_node[start[l]:start[l+1]]
+    line_node: np.ndarray            # (K,) int
+    line_closed: np.ndarray          # (Lc,) int: 1 where the line runs back to its first node
+    line_ea: np.ndarray              # (Lc,) N, E A
+    line_length: np.ndarray          # (Lc,) m, natural length L0 before the winch starts
+    line_rate: np.ndarray            # (Lc,) m/s, reel-in rate of the natural length
+    line_trigger: np.ndarray         # (Lc,) int, lines.TRIGGER_*
+    line_delay: np.ndarray           # (Lc,) s after the trigger
+    line_lock: np.ndarray            # (Lc,) m, natural length at which it locks
+    closing_line: int                # the closing mechanism's line, -1: none
+    closing_length: float            # m: the mouth is closed at this line length
 
 
 class Memory(NamedTuple):
@@ -157,6 +169,7 @@ class Work(NamedTuple):
     part_power: np.ndarray           # (PARTS,) the threads' power, part by part (threads.py)
     body_force: np.ndarray           # (D, 3) N: the contacts' force on each debris body
     body_torque: np.ndarray          # (D, 3) N m: their torque about the body's centre
+    line_state: np.ndarray           # (Lc, 3) each line's length, natural length (m), tension (N)
 
 
 
@@ -243,7 +256,7 @@ def new_memory(node_count: int, slots_per_node: int, pair_capacity: int,
 
 
 def new_work(node_count: int, thread_count: int, slots_per_node: int, pair_capacity: int,
-             debris_count: int) -> Work:
+             debris_count: int, line_count: int = 0) -> Work:
     from .broadphase import table_size
 
     n, ns, c = node_count, node_count * slots_per_node, pair_capacity
@@ -258,4 +271,4 @@ def new_work(node_count: int, thread_count: int, slots_per_node: int, pair_capac
         pair_fn=z(c), scalars=z(8), ints=z(8, np.int64), merge_key=z(c, np.int64),
         merge_order=z(c, np.int64), merge_new_key=z(c, np.int64), merge_seen=z(c, np.bool_),
         merge_float=z((c, 6)), part_power=z(NET_PARTS), body_force=z((debris_count, 3)),
-        body_torque=z((debris_count, 3)))
+        body_torque=z((debris_count, 3)), line_state=z((line_count, 3)))

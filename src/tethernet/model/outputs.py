@@ -3,7 +3,7 @@ energy term, with its unit and meaning. The results file (``results.py``), the s
 ``output.record`` check and the figures read them from here.
 
 Shapes are written with ``K`` samples, ``N`` nodes (net nodes, then the four corner masses),
-``P`` threads and ``D`` debris, in numpy's axis order (MATLAB's ``h5read`` returns the
+``P`` threads, ``D`` debris and ``L`` lines, in numpy's axis order (MATLAB's ``h5read`` returns the
 reverse). Nodes are numbered from 1 in every value (``body_a``, the threads' ends); arrays are indexed from 0.
 
 Plain data, standard library only: importing it loads neither numpy nor the kernels.
@@ -88,6 +88,8 @@ SAMPLE_FIELDS: dict[str, SampleField] = {
                                  debris_only=True),
     "body_angular_velocity": SampleField("rad/s", "each debris' angular velocity, world frame",
                                          ("K", "D", 3), "f8", debris_only=True),
+    "line_state": SampleField("m, m, N", "each line's (the closing drawstring's) length, "
+                                         "natural length and tension", ("K", "L", 3), "f8"),
 }
 
 
@@ -106,6 +108,11 @@ EVENTS: dict[str, Event] = {
                           "cylinder's radius of its axis"),
     "reopen": Event("s", "first instant after closure the four corner masses are all farther "
                          "than the cylinder's radius from its axis"),
+    "closing_started": Event("s", "the closing mechanism's winches start reeling in"),
+    "mouth_closed": Event("s", "first accepted step at which the closing drawstring's length is "
+                               "at most closing.closed_length"),
+    "closing_locked": Event("s", "the drawstring's natural length reaches closing.lock_length, "
+                                 "where it locks"),
 }
 
 

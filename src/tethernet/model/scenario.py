@@ -143,6 +143,31 @@ class OrbitConfig:
 
 
 @dataclass(frozen=True)
+class ClosingConfig:
+    """The closing mechanism (docs/model.md §14.6), off unless ``enabled``: a drawstring, a
+    massless tension-only line of ``material`` and ``radius`` (m) run in a loop through
+    ``nodes`` (1-based; empty: the four corner masses in turn round the net, 37, 38, 40, 39 of
+    the paper's) over frictionless pulleys, reeled in by winches in them at ``rate`` (m/s of
+    the loop's natural length) from ``delay`` s after the ``trigger`` (``"time"``: t = 0;
+    ``"first_contact"``) until its natural length is ``lock_length`` (m), where it locks. Its
+    natural length before that is ``length`` (m; unset: the loop's length in the fully
+    deployed net, so that it is slack until the net has opened). The mouth counts as closed
+    (event ``mouth_closed``) once the loop is at most ``closed_length`` long (m; unset: 1.5
+    times ``lock_length``)."""
+
+    enabled: bool = False
+    nodes: list[int] = field(default_factory=list)
+    material: str = "kevlar"
+    radius: float = field(default=0.001, metadata=POSITIVE)  # m
+    length: float | None = field(default=None, metadata=POSITIVE)  # m
+    trigger: Literal["time", "first_contact"] = "first_contact"
+    delay: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
+    rate: float = field(default=1.0, metadata=NON_NEGATIVE)  # m/s
+    lock_length: float = field(default=4.0, metadata=POSITIVE)  # m
+    closed_length: float | None = field(default=None, metadata=POSITIVE)  # m
+
+
+@dataclass(frozen=True)
 class AppliedForce:
     """A force on one node: ``F(t) = force + rate (t - start)`` for ``start <= t < end``."""
 
@@ -332,6 +357,7 @@ class Scenario:
     initial: InitialConfig = field(default_factory=InitialConfig)
     environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
     orbit: OrbitConfig = field(default_factory=OrbitConfig)
+    closing: ClosingConfig = field(default_factory=ClosingConfig)
     applied_forces: list[AppliedForce] = field(default_factory=list)
     debris: list[DebrisConfig] = field(default_factory=list)
     contact: ContactConfig = field(default_factory=ContactConfig)
@@ -525,6 +551,27 @@ def _either(choices) -> str:
     return ", ".join(quoted[:-1]) + " or " + quoted[-1]
 
 
+def _check_closing(c: ClosingConfig, node_count: int, materials) -> None:
+    """The drawstring's nodes (at least three distinct, each a node of the net), material and
+    lengths (the lock length below the natural length)."""
+    if not c.enabled:
+        return
+    nodes = c.nodes or [node_count]  # the corner masses exist in every square net
+    if c.nodes and (len(set(c.nodes)) < 3 or len(set(c.nodes)) != len(c.nodes)):
+        raise ScenarioError(f"closing.nodes = {c.nodes!r} is not allowed: expected at least "
+                            "three distinct node numbers (a loop)")
+    for k in nodes:
+        if not 1 <= k <= node_count:
+            raise ScenarioError(f"closing.nodes = {c.nodes!r} is not allowed: node {k} is not "
+                                f"a node number in 1..{node_count}")
+    if c.material not in materials:
+        raise ScenarioError(f"closing.material = {c.material!r} is not a known material; "
+                            f"allowed: {', '.join(sorted(materials))}")
+    if c.length is not None and c.lock_length >= c.length:
+        raise ScenarioError(f"closing.lock_length = {c.lock_length!r} is not allowed: expected "
+                            f"less than closing.length ({c.length!r})")
+
+
 def _check_orbit(o: OrbitConfig) -> None:
     """One of ``altitude`` and ``mean_motion``; Hill's axes orthogonal directions."""
     if o.altitude is not None and o.mean_motion is not None:
@@ -612,6 +659,7 @@ def validate(s: Scenario) -> Scenario:
             raise ScenarioError(f"contact_pairs[{k}].materials = {p.materials!r} is not allowed: "
                                 f"expected two known materials ({allowed})")
     node_count = s.net.sizes()[0]
+    _check_closing(s.closing, node_count, mats)
     for k, f in enumerate(s.applied_forces):
         _vector(f"applied_forces[{k}].force", f.force)
         _vector(f"applied_forces[{k}].rate", f.rate)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..kernels import bodies, geometry, laws
+from ..kernels import bodies, geometry, laws, lines
 from ..kernels.layout import (BODY_ANGULAR_VELOCITY, BODY_BLOCK, BODY_CENTER, BODY_ORIENTATION,
                               BODY_VELOCITY, ENERGY_COUNT, body_offset, bristle_offset,
                               energy_offset, state_size)
@@ -85,9 +85,10 @@ def hertz_stiffness(radius: float, a: Material, b: Material, factor_a: float, fa
     return kbar
 
 
-def output_times(s: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Stop times (samples and force-law breakpoints), which of them are samples and which
-    are breakpoints."""
+def output_times(s: Scenario, laws: tuple[float, ...] = ()) -> tuple[np.ndarray, np.ndarray,
+                                                                     np.ndarray]:
+    """Stop times (samples and force-law breakpoints: the applied forces', and ``laws``, the
+    lines' winches' start and lock), which of them are samples and which are breakpoints."""
     dt = s.output.interval
     count = int(math.floor(s.duration / dt + 1e-9))
     samples = [np.arange(count + 1) * dt, [s.duration]]
@@ -98,6 +99,7 @@ def output_times(s: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     sample_times = np.unique(np.round(np.concatenate(samples), 12))
     sample_times = sample_times[sample_times <= s.duration]
     breaks = [t for f in s.applied_forces for t in (f.start, f.end) if 0.0 < t < s.duration]
+    breaks += [t for t in laws if 0.0 < t < s.duration]
     stops = np.unique(np.concatenate([sample_times, np.asarray(breaks, dtype=float)]))
     return stops, np.isin(stops, sample_times), np.isin(stops, np.asarray(breaks, dtype=float))
 
@@ -191,6 +193,8 @@ def assemble(s: Scenario, net: Net | None = None,
     closure = cylinders[0] if cylinders and has_corners else -1
     closure_radius = s.debris[closure].radius if closure >= 0 else 0.0
 
+    closing = closing_line(s, net, materials)
+
     # self-contact candidates: pairs within (1 + skin)(R_i + R_j), refreshed as nodes move
     r_max = float(net.node_radius.max())
     step_displacement = s.integrator.max_displacement_fraction
@@ -239,7 +243,8 @@ def assemble(s: Scenario, net: Net | None = None,
         tunnelling_is_error=int(s.contact.tunnelling == "error"),
         closure_debris=int(closure),
         corner_mass=(net.corner_masses if closure >= 0 else np.zeros(4)).astype(np.int64),
-        closure_radius=float(closure_radius / 2.0), reopen_radius=float(closure_radius))
+        closure_radius=float(closure_radius / 2.0), reopen_radius=float(closure_radius),
+        **closing.arrays)
 
     pos, vel = initial_state(net, s.net, s.initial) if state is None else state
     if not allow_initial_contact:
@@ -260,8 +265,53 @@ def assemble(s: Scenario, net: Net | None = None,
     atol = np.full(size, s.integrator.atol)
     atol[bristle_at: energy_at] = s.integrator.bristle_atol
     atol[energy_at: energy_at + ENERGY_COUNT] = s.integrator.energy_atol
-    stops, is_sample, is_break = output_times(s)
+    stops, is_sample, is_break = output_times(s, closing.law_times)
     return Model(s, net, system, y0, atol, stops, is_sample, is_break)
+
+
+@dataclass(frozen=True)
+class Lines:
+    """The lines of a run (``kernels/lines.py``): the System's ``line_*`` arrays and
+    ``closing_*`` fields, and the breakpoints of their winches' laws that are known in advance
+    (s)."""
+
+    arrays: dict
+    law_times: tuple[float, ...]
+
+
+def closing_line(s: Scenario, net: Net, materials: dict[str, Material]) -> Lines:
+    """The closing mechanism's drawstring as line 0 (docs/model.md §14.6), or no line."""
+    c = s.closing
+    if not c.enabled:
+        return Lines({"line_start": np.zeros(1, np.int64), "line_node": np.zeros(0, np.int64),
+                      "line_closed": np.zeros(0, np.int64), "line_ea": np.zeros(0),
+                      "line_length": np.zeros(0), "line_rate": np.zeros(0),
+                      "line_trigger": np.zeros(0, np.int64), "line_delay": np.zeros(0),
+                      "line_lock": np.zeros(0), "closing_line": -1, "closing_length": 0.0}, ())
+    corner = net.corner_masses
+    nodes = (np.asarray(c.nodes, np.int64) - 1 if c.nodes
+             else corner[[0, 1, 3, 2]])  # (-,-), (+,-), (+,+), (-,+): round the net
+    loop = net.deployed_position[np.append(nodes, nodes[0])]
+    length = c.length if c.length is not None else float(
+        np.linalg.norm(np.diff(loop, axis=0), axis=1).sum())
+    if c.lock_length >= length:
+        raise ScenarioError(f"closing.lock_length = {c.lock_length!r} is not allowed: expected "
+                            f"less than the drawstring's natural length, {length:.4g} m (the "
+                            "loop's length in the deployed net; or set closing.length)")
+    arrays = {"line_start": np.array([0, len(nodes)], np.int64), "line_node": nodes,
+              "line_closed": np.ones(1, np.int64),
+              "line_ea": np.array([materials[c.material].young_modulus * math.pi
+                                   * c.radius ** 2]),
+              "line_length": np.array([length]), "line_rate": np.array([c.rate]),
+              "line_trigger": np.array([lines.TRIGGERS[c.trigger]], np.int64),
+              "line_delay": np.array([c.delay]), "line_lock": np.array([c.lock_length]),
+              "closing_line": 0,
+              "closing_length": float(c.closed_length if c.closed_length is not None
+                                      else 1.5 * c.lock_length)}
+    law_times = ()
+    if c.trigger == "time" and c.rate > 0.0:
+        law_times = (c.delay, c.delay + (length - c.lock_length) / c.rate)
+    return Lines(arrays, law_times)
 
 
 def _check_initial_overlap(s: Scenario, sys: System, pos: np.ndarray) -> None:

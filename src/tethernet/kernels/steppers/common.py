@@ -16,6 +16,7 @@ from ..layout import (ACCEPTED, ENERGY_COUNT, INT_PAIR_COUNT, OK, RHS_EVALUATION
                       SAMPLE_ACCUMULATED, SAMPLE_CONTACT_ELASTIC, SAMPLE_EVALUATIONS,
                       SAMPLE_KINETIC, SAMPLE_THREAD_ELASTIC, SCALAR_CONTACT_ENERGY,
                       THREAD_SNAPS, bristle_offset, energy_offset, velocity_offset)
+from ..lines import line_elastic_energy
 from ..memory import active_contact_count, update_memory
 from ..rhs import rhs
 from ..state import Damping
@@ -76,6 +77,7 @@ class Samples(NamedTuple):
     body_orientation: np.ndarray  # (K, D, 4) its quaternion (w, x, y, z), body to world
     body_velocity: np.ndarray    # (K, D, 3) m/s
     body_angular_velocity: np.ndarray  # (K, D, 3) rad/s, world frame
+    line_state: np.ndarray       # (K, Lc, 3) each line's length, natural length (m), tension (N)
 
 
 @kernel(inline="always")
@@ -254,6 +256,11 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel):
     smp.energy[row, SAMPLE_THREAD_ELASTIC] = thread_elastic_energy(
         pos, system.thread_i, system.thread_j, system.thread_rest_length,
         system.thread_stiffness)
+    if system.line_length.shape[0] > 0:  # the lines' tension, a thread's elastic energy
+        smp.energy[row, SAMPLE_THREAD_ELASTIC] += line_elastic_energy(work.line_state, system)
+        for line in range(work.line_state.shape[0]):
+            for c in range(3):
+                smp.line_state[row, line, c] = work.line_state[line, c]
     smp.energy[row, SAMPLE_CONTACT_ELASTIC] = contact_energy
     for e in range(ENERGY_COUNT):
         smp.energy[row, SAMPLE_ACCUMULATED + e] = y[e_at + e]

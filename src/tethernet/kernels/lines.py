@@ -1,0 +1,156 @@
+"""Lines (docs/model.md §14.6): massless, tension-only lines run through a sequence of nodes
+over frictionless pulleys, so that one tension acts along the whole of a line, and whose
+natural length a winch changes on a law -- the closing mechanism's drawstring.
+
+Line ``l`` runs through the nodes ``System.line_node[line_start[l]:line_start[l + 1]]`` in
+turn, and back to the first where ``line_closed[l]``. Its length ``s`` is the sum of its
+segments' lengths; its natural length ``L(t)`` (:func:`natural_length`) stays ``L0`` until the
+winch starts at ``t_s``, then changes at ``-rate`` until it reaches ``L_lock``, where it locks.
+With ``k = EA / L``, its tension is
+
+    T = max(0, k (s - L) + beta k (s' - L'))   where s > L, else 0,
+
+``beta`` the net's threads' (docs/model.md §4), and it pulls each node towards its neighbours
+along the line: ``T (u_out - u_in)``, ``u`` the segments' unit vectors.
+"""
+
+import math
+
+from . import kernel
+from .layout import (EVENT_CLOSING_LOCKED, EVENT_CLOSING_STARTED, EVENT_FIRST_CONTACT,
+                     EVENT_MOUTH_CLOSED)
+
+TRIGGER_TIME = 0
+TRIGGER_FIRST_CONTACT = 1
+TRIGGERS = {"time": TRIGGER_TIME, "first_contact": TRIGGER_FIRST_CONTACT}
+
+
+@kernel(inline="always")
+def reel_start(system, events, line):
+    """``t_s`` (s): the line's ``delay`` after its trigger, t = 0 or the first contact (nan
+    until there is one, ``Memory.events``)."""
+    if system.line_trigger[line] == TRIGGER_FIRST_CONTACT:
+        return events[EVENT_FIRST_CONTACT] + system.line_delay[line]
+    return system.line_delay[line]
+
+
+@kernel(inline="always")
+def natural_length(system, events, line, t):
+    """``(L, L')`` at ``t``: ``L0`` before ``t_s``, ``L0 - rate (t - t_s)`` after, held at
+    ``L_lock`` once it gets there (a negative rate pays the line out)."""
+    length0 = system.line_length[line]
+    rate = system.line_rate[line]
+    ts = reel_start(system, events, line)
+    if rate == 0.0 or not t >= ts:  # not started (ts nan: no contact yet)
+        return length0, 0.0
+    length = length0 - rate * (t - ts)
+    lock = system.line_lock[line]
+    if (rate > 0.0 and length <= lock) or (rate < 0.0 and length >= lock):
+        return lock, 0.0
+    return length, -rate
+
+
+@kernel(inline="always")
+def _segment_count(system, line):
+    count = system.line_start[line + 1] - system.line_start[line]
+    return count if system.line_closed[line] else count - 1
+
+
+@kernel
+def line_length(pos, system, line):
+    """The length ``s`` (m) of line ``line`` through the nodes at ``pos``."""
+    first = system.line_start[line]
+    count = system.line_start[line + 1] - first
+    length = 0.0
+    for seg in range(_segment_count(system, line)):
+        i = system.line_node[first + seg]
+        j = system.line_node[first + (seg + 1) % count]
+        dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+        length += math.sqrt(dx * dx + dy * dy + dz * dz)
+    return length
+
+
+@kernel
+def line_forces(t, pos, vel, system, events, force, state):
+    """Add every line's tension to the nodes' ``force`` (module docstring); write
+    ``state[l] = (s, L, T)``. Returns the power its damping dissipates,
+    ``(T - k (s - L)) (s' - L')``, and the winches' power, ``-(T + k (s - L)^2 / (2 L)) L'``
+    (external work: with the elastic energy ``k (s - L)^2 / 2`` of ``k = EA / L``, the line's
+    power on the nodes, ``-T s'``, is their sum less that energy's rate), both W."""
+    dissipated = 0.0
+    winch = 0.0
+    for line in range(system.line_length.shape[0]):
+        first = system.line_start[line]
+        count = system.line_start[line + 1] - first
+        segments = _segment_count(system, line)
+        length = 0.0
+        rate = 0.0
+        for seg in range(segments):
+            i = system.line_node[first + seg]
+            j = system.line_node[first + (seg + 1) % count]
+            dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if d > 0.0:
+                length += d
+                rate += (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
+                         + dz * (vel[j, 2] - vel[i, 2])) / d
+        natural, natural_rate = natural_length(system, events, line, t)
+        k = system.line_ea[line] / natural
+        elastic = 0.0
+        tension = 0.0
+        if length > natural:
+            elastic = k * (length - natural)
+            tension = max(0.0, elastic + system.beta * k * (rate - natural_rate))
+        if tension > 0.0:
+            for seg in range(segments):
+                i = system.line_node[first + seg]
+                j = system.line_node[first + (seg + 1) % count]
+                dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+                d = math.sqrt(dx * dx + dy * dy + dz * dz)
+                if d > 0.0:
+                    f = tension / d
+                    force[i, 0] += f * dx
+                    force[i, 1] += f * dy
+                    force[i, 2] += f * dz
+                    force[j, 0] -= f * dx
+                    force[j, 1] -= f * dy
+                    force[j, 2] -= f * dz
+        dissipated += (tension - elastic) * (rate - natural_rate)
+        winch -= (tension + 0.5 * elastic * (length - natural) / natural) * natural_rate
+        state[line, 0] = length
+        state[line, 1] = natural
+        state[line, 2] = tension
+    return dissipated, winch
+
+
+@kernel
+def line_elastic_energy(state, system):
+    """``sum k (s - L)^2 / 2`` over the lines (J), from their ``state`` (:func:`line_forces`)."""
+    energy = 0.0
+    for line in range(state.shape[0]):
+        stretch = state[line, 0] - state[line, 1]
+        if stretch > 0.0:
+            energy += 0.5 * system.line_ea[line] / state[line, 1] * stretch * stretch
+    return energy
+
+
+@kernel
+def closing_events(t, y, system, events):
+    """The closing line's events (``System.closing_line``, -1: none), after the accepted step
+    to ``t``: started at ``t_s``, locked when ``L`` reaches ``L_lock`` (both exact), the mouth
+    closed at the first step where the line's length is at most ``System.closing_length``."""
+    line = system.closing_line
+    if line < 0:
+        return
+    ts = reel_start(system, events, line)
+    if math.isnan(events[EVENT_CLOSING_STARTED]) and t >= ts:
+        events[EVENT_CLOSING_STARTED] = ts
+    rate = system.line_rate[line]
+    if rate != 0.0 and math.isnan(events[EVENT_CLOSING_LOCKED]):
+        locked = ts + (system.line_length[line] - system.line_lock[line]) / rate
+        if t >= locked:
+            events[EVENT_CLOSING_LOCKED] = locked
+    if math.isnan(events[EVENT_MOUTH_CLOSED]):
+        n = system.node_count
+        if line_length(y[: 3 * n].reshape((n, 3)), system, line) <= system.closing_length:
+            events[EVENT_MOUTH_CLOSED] = t

@@ -1,0 +1,162 @@
+"""The closing mechanism (docs/model.md §14.6): a drawstring, a massless tension-only line in a
+loop over frictionless pulleys, reeled in by winches on a law. Its force by hand, its natural
+length's law, the laws a free loop obeys while it is reeled in (momentum, work and energy), and
+the paper's capture closed and held by it."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import tethernet
+from tethernet import runner
+from tethernet.calibration import point_bodies
+from tethernet.drivers.buffers import evaluate_rhs
+from tethernet.kernels import lines
+from tethernet.model.scenario import ScenarioError, load_scenario
+from tethernet.model.system import assemble
+
+EA = 70e9 * math.pi * 1e-3 ** 2  # Kevlar, 1 mm radius: 2.1991e5 N
+
+
+def _square(side: float, closing: dict, beta: float = 0.0, speed: float = 0.0,
+            drift=(0.0, 0.0, 0.0), duration: float = 1.0, interval: float = 0.01):
+    """Four 0.5 kg point bodies at the corners of a square of ``side`` about the origin,
+    moving out from the centre at ``speed`` plus ``drift``, the drawstring round them."""
+    s = tethernet.load_scenario({
+        "name": "loop", "duration": duration, "net": {"beta": beta},
+        # an elastic cord a thousand times softer than Kevlar (E = 70 MPa)
+        "materials": {"cord": {"density": 1100.0, "young_modulus": 7e7,
+                               "shear_modulus": 2.6e7, "poisson_ratio": 0.35}},
+        "contact": {"self_contact": False}, "output": {"interval": interval},
+        "integrator": {"dopri5": {"rtol": 1e-10, "atol": 1e-12}, "energy_atol": 1e-12},
+        "closing": {"enabled": True, "nodes": [1, 2, 3, 4], **closing}})
+    h = side / 2.0
+    pos = np.array([[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]])
+    vel = speed * pos / np.linalg.norm(pos, axis=1)[:, None] + np.asarray(drift)
+    net = point_bodies([0.5] * 4, [0.05] * 4, ["aluminium"] * 4, [False] * 4)
+    return assemble(s, net=net, state=(pos, vel))
+
+
+def test_the_drawstrings_force_by_hand():
+    """A square loop of side 2 m (length 8 m) on a drawstring of natural length 7.9 m: one
+    tension ``T = EA / L (s - L) = 2.7837e3`` N all round, each corner pulled towards the
+    centre by ``sqrt(2) T``; moving out at 0.1 m/s with ``beta = 1e-3`` s the tension adds
+    ``beta EA / L s'``, ``s' = 4 sqrt(2) 0.1`` m/s. The forces sum to zero."""
+    for beta, speed in ((0.0, 0.0), (1e-3, 0.1)):
+        model = _square(2.0, {"length": 7.9, "lock_length": 1.0}, beta, speed)
+        k = EA / 7.9
+        tension = k * (8.0 - 7.9) + beta * k * 4 * math.sqrt(2) * speed
+        dydt = evaluate_rhs(model, 0.0, model.y0)
+        acc = dydt[12:24].reshape(4, 3)
+        pos = model.y0[:12].reshape(4, 3)
+        inward = -pos / np.linalg.norm(pos, axis=1)[:, None]
+        assert np.allclose(acc * 0.5, math.sqrt(2) * tension * inward, rtol=1e-12)
+        assert np.allclose((acc * 0.5).sum(axis=0), 0.0, atol=1e-9)
+    assert EA / 7.9 * 0.1 == pytest.approx(2.7837e3, rel=1e-4)
+    slack = _square(2.0, {"length": 8.5, "lock_length": 1.0})
+    assert np.all(evaluate_rhs(slack, 0.0, slack.y0)[12:24] == 0.0)  # slack: no force
+
+
+def test_the_natural_length_law():
+    """``L0`` until ``t_s``, then ``L0 - rate (t - t_s)``, locked at ``L_lock``; the first
+    contact's trigger waits for a contact (nan: none yet); a negative rate pays out."""
+    system = SimpleNamespace(line_length=np.array([10.0, 10.0, 10.0]),
+                             line_rate=np.array([2.0, 2.0, -1.0]),
+                             line_lock=np.array([4.0, 4.0, 12.0]),
+                             line_trigger=np.array([lines.TRIGGER_TIME,
+                                                    lines.TRIGGER_FIRST_CONTACT,
+                                                    lines.TRIGGER_TIME]),
+                             line_delay=np.array([1.0, 0.5, 0.0]))
+    law = lines.natural_length.py_func
+    reel = lines.reel_start.py_func
+    lines_reel_start, lines.reel_start = lines.reel_start, reel  # the law calls it
+    try:
+        no_contact = np.full(6, np.nan)
+        contact = no_contact.copy()
+        contact[0] = 2.0
+        assert law(system, no_contact, 0, 0.5) == (10.0, 0.0)
+        assert law(system, no_contact, 0, 2.0) == (8.0, -2.0)
+        assert law(system, no_contact, 0, 5.0) == (4.0, 0.0)
+        assert law(system, no_contact, 1, 100.0) == (10.0, 0.0)
+        assert law(system, contact, 1, 3.5) == (8.0, -2.0)
+        assert law(system, no_contact, 2, 1.0) == (11.0, 1.0)
+        assert law(system, no_contact, 2, 3.0) == (12.0, 0.0)
+    finally:
+        lines.reel_start = lines_reel_start
+
+
+def test_reeling_in_a_spinning_loop_spins_it_up(tmp_path):
+    """Four 0.5 kg bodies spinning at 2 rad/s round the corners of a 2 m square, held by an
+    elastic drawstring (EA = 220 N) at its stretch of equilibrium (``sqrt(2) T = m omega^2
+    r``) and drifting at (0.3, -0.2, 0.1) m/s; from 0.1 s the winches reel it in at 0.5 m/s
+    to 4 m, where it locks. The line's forces are internal and central: the momentum stays
+    (1e-12 of ``sum m |v|``) and the angular momentum about the centre of mass too (1e-9), so
+    the loop spins up as ``1 / r^2`` and its kinetic energy of rotation grows as much (1 %,
+    2 %: the radial swing); the winches' work, booked as external, closes the work-energy
+    balance to 1e-6. Events: started at 0.1 s and locked at ``0.1 + (L0 - 4) / 0.5`` s
+    exactly, the mouth closed (5 m) between, and the line taut all along."""
+    m, omega, r0 = 0.5, 2.0, math.sqrt(2.0)
+    ea = 7e7 * math.pi * 1e-3 ** 2
+    tension = m * omega ** 2 * r0 / math.sqrt(2.0)
+    length0 = 8.0 / (1.0 + tension / ea)
+    model = _square(2.0, {"length": length0, "lock_length": 4.0, "rate": 0.5, "material": "cord",
+                          "trigger": "time", "delay": 0.1, "closed_length": 5.0}, beta=1e-3,
+                    drift=(0.3, -0.2, 0.1), duration=9.0, interval=0.05)
+    pos = model.y0[:12].reshape(4, 3)
+    vel = model.y0[12:24].reshape(4, 3)
+    vel += omega * np.stack([-pos[:, 1], pos[:, 0], 0 * pos[:, 0]], axis=1)  # the spin
+    r = runner.run_model(model, tmp_path)
+    p = r.momentum
+    assert np.max(np.abs(p - p[0])) < 1e-12 * 4 * m * 2.9
+    x, v = r.node_position, r.node_velocity
+    c, u = x.mean(axis=1, keepdims=True), v.mean(axis=1, keepdims=True)
+    h = (m * np.cross(x - c, v - u)).sum(axis=1)
+    assert np.max(np.abs(h - h[0])) < 1e-9 * abs(h[0, 2])
+    r2 = np.sum((x - c)[:, :, :2] ** 2, axis=2).mean(axis=1)  # mean squared radius
+    assert r2[-1] < 0.35 * r2[0]  # reeled in
+    spin = h[:, 2] / (4 * m * r2)
+    assert spin[-1] / omega == pytest.approx(r2[0] / r2[-1], rel=0.01)
+    kinetic = r.energy[:, 0] - 0.5 * 4 * m * float(np.sum(u[0, 0] ** 2))
+    assert kinetic[-1] / kinetic[0] == pytest.approx(r2[0] / r2[-1], rel=0.02)
+    assert r.summary["energy_balance_error"] < 1e-6
+    assert r.energy[-1, 5] > 0.0  # the winches did work on the loop
+    ev = r.events
+    assert ev["closing_started"] == pytest.approx(0.1, abs=1e-12)
+    assert ev["closing_locked"] == pytest.approx(0.1 + (length0 - 4.0) / 0.5, abs=1e-12)
+    assert ev["closing_started"] < ev["mouth_closed"] < ev["closing_locked"]
+    assert r.line_state[-1, 0, 1] == 4.0 and np.all(r.line_state[:, 0, 2] > 0.0)
+
+
+def test_closing_input_is_checked():
+    with pytest.raises(ScenarioError, match=r"closing.nodes = \[1, 2\] .*three distinct"):
+        load_scenario({"name": "x", "closing": {"enabled": True, "nodes": [1, 2]}})
+    with pytest.raises(ScenarioError, match=r"closing.nodes = .*node 41 is not a node"):
+        load_scenario({"name": "x", "closing": {"enabled": True, "nodes": [1, 2, 41]}})
+    with pytest.raises(ScenarioError, match=r"closing.lock_length = 9.0 .*less than "
+                                            r"closing.length"):
+        load_scenario({"name": "x", "closing": {"enabled": True, "length": 8.0,
+                                                "lock_length": 9.0}})
+    s = load_scenario({"name": "x", "closing": {"enabled": True, "lock_length": 30.0}})
+    with pytest.raises(ScenarioError, match=r"natural length, 28 m"):
+        assemble(s)
+
+
+@pytest.mark.slow
+def test_the_drawstring_closes_the_paper_capture_and_holds_it(tmp_path):
+    """``capture-closing``: the paper's capture with the drawstring reeled in from the first
+    contact (1.82 s) at 10 m/s to 3 m: the mouth closes and the corner masses gather round the
+    axis earlier than without it (closure 4.81 s in the paper's run), the line locks at
+    1.82 + 25 / 10 s, and the net does not re-open (the paper's run re-opens at 6.24 s); the
+    energy balance closes to 1e-4."""
+    r = tethernet.run("capture-closing", out=tmp_path)
+    ev = r.events
+    assert ev["closing_started"] == pytest.approx(ev["first_contact"], abs=1e-12)
+    assert ev["closing_locked"] == pytest.approx(ev["first_contact"] + (28.0 - 3.0) / 10.0,
+                                                 abs=1e-3)
+    assert ev["mouth_closed"] is not None and ev["closure"] < 4.81
+    assert ev["reopen"] is None
+    assert r.summary["energy_balance_error"] < 1e-4
