@@ -63,7 +63,8 @@ import numpy as np
 METRIC_COLUMNS = ("first_contact_s", "closure_s", "reopen_s", "closed", "enclosed", "captured",
                   "held",
                   "capture_index", "centre_depth_m", "hull_volume_ratio", "opening_ratio",
-                  "peak_thread_tension_N", "peak_contact_force_N", "peak_self_contact_force_N",
+                  "peak_thread_tension_N", "peak_tether_tension_N", "chaser_distance_m",
+                  "peak_contact_force_N", "peak_self_contact_force_N",
                   "contact_count", "steps_accepted", "simulated_time_s",
                   "energy_balance_error", "integration_time_s", "compile_time_s")
 BOOL_COLUMNS = ("closed", "enclosed", "captured", "held")
@@ -135,17 +136,30 @@ def target_cylinder(scenario):
     return next((d for d in scenario.debris if d.type == "cylinder"), None)
 
 
-def _peak(results, name: str, block: int = 256) -> float:
-    """Largest value of a sampled dataset, read in blocks of samples (large nets)."""
+def _peak(results, name: str, columns: tuple = (), block: int = 256) -> float:
+    """Largest value of a sampled dataset, or of the ``columns`` of each sample (an index
+    tuple after the sample axis), read in blocks of samples (large nets); nan where the
+    dataset is not written or empty."""
     if name not in results.sample_names:
         return math.nan
     n = len(results.read("time", slice(None)))
     peak = -math.inf
     for start in range(0, n, block):
-        chunk = results.read(name, slice(start, start + block))
+        chunk = results.read(name, slice(start, start + block))[(slice(None), *columns)]
         if chunk.size:
             peak = max(peak, float(np.max(chunk)))
     return peak if math.isfinite(peak) else math.nan
+
+
+def _net_parts(results) -> tuple[int, np.ndarray, int | None]:
+    """The net's own nodes (the first ``own``: the paper's and a chained net's interior ones,
+    not a tether's), the corner masses' indices and the chaser's (None without one)."""
+    ns = int(np.asarray(results.net["nodes_per_side"]).reshape(-1)[0])
+    total = len(results.net["node_mass"])
+    own = int(np.asarray(results.net["net_node_count"]).reshape(-1)[0]) \
+        if "net_node_count" in results.net else total
+    chaser = total - 1 if own < total else None
+    return own, np.arange(ns * ns, ns * ns + 4), chaser
 
 
 def _none_nan(v) -> float:
@@ -162,20 +176,29 @@ def run_metrics(results) -> dict[str, Any]:
     out["closed"] = ev["closure"] is not None
     scenario = results.scenario
     target = target_cylinder(scenario)
+    last = results.read("node_position", -1)
+    own, corners, chaser = _net_parts(results)
     if target is not None:
-        last = results.read("node_position", -1)
         from ..results import debris_at
 
         posed = debris_at(results, -1)[scenario.debris.index(target)]
         center, axis = posed.center, posed.axis
-        out.update(enclosure(last, center, axis, target.radius, target.height))
-        out["opening_ratio"] = opening_ratio(last[-4:], center, axis, target.radius)
+        out.update(enclosure(last[:own], center, axis, target.radius, target.height))
+        out["opening_ratio"] = opening_ratio(last[corners], center, axis, target.radius)
     else:
         out.update({"enclosed": False, "capture_index": math.nan, "centre_depth_m": math.nan,
                     "hull_volume_ratio": math.nan, "opening_ratio": math.nan})
     out["captured"] = bool(out["closed"] and out["enclosed"])
     out["held"] = bool(out["captured"] and ev["reopen"] is None)
     out["peak_thread_tension_N"] = _peak(results, "thread_tension")
+    out["peak_tether_tension_N"] = out["chaser_distance_m"] = math.nan
+    if chaser is not None:  # the tether's threads and its winch line (the last line)
+        threads = int(np.asarray(results.net["net_thread_count"]).reshape(-1)[0])
+        tension = [_peak(results, "thread_tension", (slice(threads, None),)),
+                   _peak(results, "line_state", (-1, 2))]
+        out["peak_tether_tension_N"] = float(np.nanmax(tension))
+        if target is not None:
+            out["chaser_distance_m"] = float(np.linalg.norm(last[chaser] - center))
     events = results.contact_events
     force, debris = events["peak_normal_force"], events["debris"]
     out["peak_contact_force_N"] = float(np.max(force[debris >= 0], initial=0.0))

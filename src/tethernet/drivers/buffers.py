@@ -164,5 +164,10 @@ def new_writer(model: Model, path: Path) -> ResultsWriter:
         "thread_stiffness": (net.thread_stiffness, "N/m"),
         "beta": (np.array(model.system.beta), "s"),
         "nodes_per_side": (np.array(net.nodes_per_side), "1"),
-        "thread_segments": (np.array(net.thread_segments), "1")},
+        "thread_segments": (np.array(net.thread_segments), "1"),
+        # the net's own nodes and threads, before a tether's and the chaser
+        "net_node_count": (np.array(net.nodes_per_side ** 2 + 4 + net.interior_node_count),
+                           "1"),
+        "net_thread_count": (np.array((2 * net.nodes_per_side * (net.nodes_per_side - 1) + 4)
+                                      * net.thread_segments), "1")},
         sample_shapes(new_samples(model, 1)), sample_rows(model))

@@ -150,7 +150,7 @@ def momentum_drift(model: Model, momentum: np.ndarray, velocity0: np.ndarray,
     fixed or prescribed body), relative to the sum of every mass times its initial speed."""
     s = model.scenario
     anchored = any(d.motion != "free" for d in s.debris)
-    if any(g != 0.0 for g in s.environment.gravity) or s.applied_forces or \
+    if any(g != 0.0 for g in s.environment.gravity) or s.applied_forces or s.chaser.thrust or \
             s.orbit.rate() != 0.0 or (anchored and not math.isnan(first_contact)):
         return None
     p0 = momentum[0]

@@ -168,6 +168,62 @@ class ClosingConfig:
 
 
 @dataclass(frozen=True)
+class Thrust:
+    """The chaser's thrust (world frame): ``F(t) = force + rate (t - start)`` for
+    ``start <= t < end``."""
+
+    force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N
+    rate: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N/s
+    start: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
+    end: float = field(default=math.inf, metadata={**POSITIVE, "infinite": True})  # s
+
+
+@dataclass(frozen=True)
+class ChaserConfig:
+    """The chaser (docs/model.md §14.7), with ``tether.enabled``: a point mass of ``mass`` kg
+    whose contact sphere is that of its mass in ``material``, at ``position`` (m; unset:
+    ``tether.length / 2`` above the tether's attachment) moving at ``velocity`` (m/s), pushed by
+    ``thrust``."""
+
+    mass: float = field(default=500.0, metadata=POSITIVE)  # kg
+    material: str = "aluminium"
+    position: list[float] | None = None  # m
+    velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s
+    thrust: list[Thrust] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class TetherConfig:
+    """The tether from the chaser to the net (docs/model.md §14.7), off unless ``enabled``: a
+    chain of ``segments`` segments of ``length`` m in all, of ``material`` and ``radius`` (m),
+    held by the net's central node (``attach = "center"``) or by a bridle of four threads of
+    ``bridle_length`` m to the corner masses (``"bridle"``). Its first segment is the chaser's
+    winch: its natural length changes at ``-winch_rate`` (m/s; > 0 reels in, < 0 pays out,
+    0 holds) from ``winch_delay`` s after the ``winch_trigger`` until it is
+    ``winch_lock_length`` m (unset: a tenth of a segment reeling in, twice a segment paying
+    out)."""
+
+    enabled: bool = False
+    length: float = field(default=20.0, metadata=POSITIVE)  # m
+    segments: int = field(default=10, metadata=_check(lambda v: v >= 1, "an integer >= 1"))
+    material: str = "kevlar"
+    radius: float = field(default=0.002, metadata=POSITIVE)  # m
+    attach: Literal["center", "bridle"] = "center"
+    bridle_length: float = field(default=3.0, metadata=POSITIVE)  # m
+    winch_rate: float = 0.0  # m/s
+    winch_trigger: Literal["time", "first_contact"] = "time"
+    winch_delay: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
+    winch_lock_length: float | None = field(default=None, metadata=POSITIVE)  # m
+
+    def lock_length(self) -> float:
+        """The winch line's natural length where it locks (m)."""
+        if self.winch_lock_length is not None:
+            return self.winch_lock_length
+        segment = self.length / self.segments
+        return 0.1 * segment if self.winch_rate >= 0.0 else 2.0 * segment
+
+
+@dataclass(frozen=True)
 class AppliedForce:
     """A force on one node: ``F(t) = force + rate (t - start)`` for ``start <= t < end``."""
 
@@ -358,6 +414,8 @@ class Scenario:
     environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
     orbit: OrbitConfig = field(default_factory=OrbitConfig)
     closing: ClosingConfig = field(default_factory=ClosingConfig)
+    tether: TetherConfig = field(default_factory=TetherConfig)
+    chaser: ChaserConfig = field(default_factory=ChaserConfig)
     applied_forces: list[AppliedForce] = field(default_factory=list)
     debris: list[DebrisConfig] = field(default_factory=list)
     contact: ContactConfig = field(default_factory=ContactConfig)
@@ -572,6 +630,37 @@ def _check_closing(c: ClosingConfig, node_count: int, materials) -> None:
                             f"less than closing.length ({c.length!r})")
 
 
+def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
+    """The chaser only with a tether; materials known; the winch's lock length on the side of
+    its natural length it moves to; the thrust's vectors and windows."""
+    if not t.enabled:
+        if c != ChaserConfig():
+            raise ScenarioError("chaser is not allowed without tether.enabled = true: the "
+                                "chaser exists only at the end of its tether")
+        return
+    for where, name in (("tether.material", t.material), ("chaser.material", c.material)):
+        if name not in materials:
+            raise ScenarioError(f"{where} = {name!r} is not a known material; allowed: "
+                                f"{', '.join(sorted(materials))}")
+    segment = t.length / t.segments
+    lock = t.lock_length()
+    if (t.winch_rate > 0.0 and lock >= segment) or (t.winch_rate < 0.0 and lock <= segment):
+        raise ScenarioError(f"tether.winch_lock_length = {lock!r} is not allowed with "
+                            f"tether.winch_rate = {t.winch_rate!r}: expected "
+                            f"{'less' if t.winch_rate > 0.0 else 'more'} than the winch "
+                            f"segment's natural length, {segment:.4g} m (tether.length / "
+                            "tether.segments)")
+    if c.position is not None:
+        _vector("chaser.position", c.position)
+    _vector("chaser.velocity", c.velocity)
+    for k, f in enumerate(c.thrust):
+        _vector(f"chaser.thrust[{k}].force", f.force)
+        _vector(f"chaser.thrust[{k}].rate", f.rate)
+        if f.end <= f.start:
+            raise ScenarioError(f"chaser.thrust[{k}].end = {f.end} is not allowed: expected a "
+                                f"time > start ({f.start})")
+
+
 def _check_orbit(o: OrbitConfig) -> None:
     """One of ``altitude`` and ``mean_motion``; Hill's axes orthogonal directions."""
     if o.altitude is not None and o.mean_motion is not None:
@@ -660,6 +749,7 @@ def validate(s: Scenario) -> Scenario:
                                 f"expected two known materials ({allowed})")
     node_count = s.net.sizes()[0]
     _check_closing(s.closing, node_count, mats)
+    _check_tether(s.tether, s.chaser, mats)
     for k, f in enumerate(s.applied_forces):
         _vector(f"applied_forces[{k}].force", f.force)
         _vector(f"applied_forces[{k}].rate", f.rate)

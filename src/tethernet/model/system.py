@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
-from ..kernels import bodies, geometry, laws, lines
+from ..kernels import bodies, geometry, laws
+from ..kernels import lines as lines_kernel
 from ..kernels.layout import (BODY_ANGULAR_VELOCITY, BODY_BLOCK, BODY_CENTER, BODY_ORIENTATION,
                               BODY_VELOCITY, ENERGY_COUNT, body_offset, bristle_offset,
                               energy_offset, state_size)
@@ -16,6 +18,7 @@ from .materials import Material, effective_shear_modulus, effective_young_modulu
 from .net import Net, build_net, initial_state, thread_damping
 from .rigid import angular_velocity_of, inertia_of, mass_of, orientation_of, rotation_matrix
 from .scenario import OrbitConfig, Scenario, ScenarioError
+from .tether import Tether, attach_tether, tether_state
 
 
 @dataclass(frozen=True)
@@ -116,8 +119,15 @@ def assemble(s: Scenario, net: Net | None = None,
     pairs = s.pair_table()
     if net is None:
         net = build_net(s.net, materials)
+    beta = thread_damping(net, s.net)  # of the net alone, also with a tether
+    tether = None
+    if s.tether.enabled:
+        if state is not None:
+            raise ScenarioError("tether.enabled = true is not allowed with a net given "
+                                "apart: the tether joins the scenario's own square net")
+        tether = attach_tether(net, s, materials)
+        net = tether.net
     n = net.node_count
-    beta = thread_damping(net, s.net)
     mode = geometry.GEOMETRY_MODES[s.contact.geometry]
 
     reading = s.contact.net_stiffness_reading
@@ -186,14 +196,21 @@ def assemble(s: Scenario, net: Net | None = None,
             tables["c_lin"][i, d] = (2.0 * s.contact.linear_damping_ratio
                                      * math.sqrt(net.node_mass[i] * k_lin))
 
-    m_forces = len(s.applied_forces)
     cylinders = [k for k, d in enumerate(s.debris) if d.type == "cylinder"]
     # closure: the corner masses about the first cylinder's axis (a net with corner masses)
-    has_corners = net.node_count == net.nodes_per_side ** 2 + 4 + net.interior_node_count
+    has_corners = net.nodes_per_side >= 2 and net.node_count >= net.nodes_per_side ** 2 + 4
     closure = cylinders[0] if cylinders and has_corners else -1
     closure_radius = s.debris[closure].radius if closure >= 0 else 0.0
 
     closing = closing_line(s, net, materials)
+    lines = [x for x in (closing, winch_line(s, tether)) if x is not None]
+    closing_arrays = line_arrays(lines, 0 if closing is not None else -1,
+                                 s.closing.closed_length if s.closing.closed_length is not None
+                                 else 1.5 * s.closing.lock_length)
+    # the applied forces, then the chaser's thrust
+    forces = [(f.node - 1, f) for f in s.applied_forces] + (
+        [(tether.chaser, f) for f in s.chaser.thrust] if tether is not None else [])
+    m_forces = len(forces)
 
     # self-contact candidates: pairs within (1 + skin)(R_i + R_j), refreshed as nodes move
     r_max = float(net.node_radius.max())
@@ -213,11 +230,11 @@ def assemble(s: Scenario, net: Net | None = None,
         gravity=np.asarray(s.environment.gravity, dtype=float),
         mean_motion=float(s.orbit.rate()), orbit_origin=np.asarray(s.orbit.origin, dtype=float),
         orbit_axes=hill_axes(s.orbit),
-        force_node=np.array([f.node - 1 for f in s.applied_forces], dtype=np.int64),
-        force_value=np.array([f.force for f in s.applied_forces], dtype=float).reshape(m_forces, 3),
-        force_rate=np.array([f.rate for f in s.applied_forces], dtype=float).reshape(m_forces, 3),
-        force_start=np.array([f.start for f in s.applied_forces], dtype=float),
-        force_end=np.array([f.end for f in s.applied_forces], dtype=float),
+        force_node=np.array([i for i, _ in forces], dtype=np.int64),
+        force_value=np.array([f.force for _, f in forces], dtype=float).reshape(m_forces, 3),
+        force_rate=np.array([f.rate for _, f in forces], dtype=float).reshape(m_forces, 3),
+        force_start=np.array([f.start for _, f in forces], dtype=float),
+        force_end=np.array([f.end for _, f in forces], dtype=float),
         debris_type=d_type, debris_center=d_center, debris_axis=d_axis,
         debris_radius=d_radius, debris_half_height=d_half, debris_slot_offset=d_offset,
         debris_slot_count=d_slots, debris_motion=d_motion, debris_orientation=d_orientation,
@@ -244,9 +261,11 @@ def assemble(s: Scenario, net: Net | None = None,
         closure_debris=int(closure),
         corner_mass=(net.corner_masses if closure >= 0 else np.zeros(4)).astype(np.int64),
         closure_radius=float(closure_radius / 2.0), reopen_radius=float(closure_radius),
-        **closing.arrays)
+        **closing_arrays)
 
     pos, vel = initial_state(net, s.net, s.initial) if state is None else state
+    if tether is not None:
+        pos, vel = tether_state(tether, s, pos, vel)
     if not allow_initial_contact:
         _check_initial_overlap(s, system, pos)
     size = state_size(n, slots_per_node, len(free))
@@ -265,29 +284,37 @@ def assemble(s: Scenario, net: Net | None = None,
     atol = np.full(size, s.integrator.atol)
     atol[bristle_at: energy_at] = s.integrator.bristle_atol
     atol[energy_at: energy_at + ENERGY_COUNT] = s.integrator.energy_atol
-    stops, is_sample, is_break = output_times(s, closing.law_times)
+    law_times = [t for x in lines for t in x.law_times()] + (
+        [t for f in s.chaser.thrust for t in (f.start, f.end)] if tether is not None else [])
+    stops, is_sample, is_break = output_times(s, tuple(law_times))
     return Model(s, net, system, y0, atol, stops, is_sample, is_break)
 
 
-@dataclass(frozen=True)
-class Lines:
-    """The lines of a run (``kernels/lines.py``): the System's ``line_*`` arrays and
-    ``closing_*`` fields, and the breakpoints of their winches' laws that are known in advance
-    (s)."""
+class Line(NamedTuple):
+    """One line of ``kernels/lines.py``: its nodes (0-based), loop or not, ``E A`` (N), natural
+    length (m) and its winch's law (rate m/s, trigger, delay s, lock length m)."""
 
-    arrays: dict
-    law_times: tuple[float, ...]
+    nodes: np.ndarray
+    closed: bool
+    ea: float
+    length: float
+    rate: float
+    trigger: str
+    delay: float
+    lock: float
+
+    def law_times(self) -> tuple[float, ...]:
+        """The law's start and lock (s) where they are known in advance (a time trigger)."""
+        if self.trigger != "time" or self.rate == 0.0:
+            return ()
+        return (self.delay, self.delay + (self.length - self.lock) / self.rate)
 
 
-def closing_line(s: Scenario, net: Net, materials: dict[str, Material]) -> Lines:
-    """The closing mechanism's drawstring as line 0 (docs/model.md §14.6), or no line."""
+def closing_line(s: Scenario, net: Net, materials: dict[str, Material]) -> Line | None:
+    """The closing mechanism's drawstring (docs/model.md §14.6), or None."""
     c = s.closing
     if not c.enabled:
-        return Lines({"line_start": np.zeros(1, np.int64), "line_node": np.zeros(0, np.int64),
-                      "line_closed": np.zeros(0, np.int64), "line_ea": np.zeros(0),
-                      "line_length": np.zeros(0), "line_rate": np.zeros(0),
-                      "line_trigger": np.zeros(0, np.int64), "line_delay": np.zeros(0),
-                      "line_lock": np.zeros(0), "closing_line": -1, "closing_length": 0.0}, ())
+        return None
     corner = net.corner_masses
     nodes = (np.asarray(c.nodes, np.int64) - 1 if c.nodes
              else corner[[0, 1, 3, 2]])  # (-,-), (+,-), (+,+), (-,+): round the net
@@ -298,20 +325,34 @@ def closing_line(s: Scenario, net: Net, materials: dict[str, Material]) -> Lines
         raise ScenarioError(f"closing.lock_length = {c.lock_length!r} is not allowed: expected "
                             f"less than the drawstring's natural length, {length:.4g} m (the "
                             "loop's length in the deployed net; or set closing.length)")
-    arrays = {"line_start": np.array([0, len(nodes)], np.int64), "line_node": nodes,
-              "line_closed": np.ones(1, np.int64),
-              "line_ea": np.array([materials[c.material].young_modulus * math.pi
-                                   * c.radius ** 2]),
-              "line_length": np.array([length]), "line_rate": np.array([c.rate]),
-              "line_trigger": np.array([lines.TRIGGERS[c.trigger]], np.int64),
-              "line_delay": np.array([c.delay]), "line_lock": np.array([c.lock_length]),
-              "closing_line": 0,
-              "closing_length": float(c.closed_length if c.closed_length is not None
-                                      else 1.5 * c.lock_length)}
-    law_times = ()
-    if c.trigger == "time" and c.rate > 0.0:
-        law_times = (c.delay, c.delay + (length - c.lock_length) / c.rate)
-    return Lines(arrays, law_times)
+    return Line(nodes, True, materials[c.material].young_modulus * math.pi * c.radius ** 2,
+                float(length), c.rate, c.trigger, c.delay, c.lock_length)
+
+
+def winch_line(s: Scenario, tether: Tether | None) -> Line | None:
+    """The tether's first segment, the chaser's winch (docs/model.md §14.7), or None."""
+    if tether is None:
+        return None
+    t = s.tether
+    return Line(tether.winch_nodes, False, tether.winch_ea, tether.winch_length,
+                t.winch_rate, t.winch_trigger, t.winch_delay, t.lock_length())
+
+
+def line_arrays(lines: list[Line], closing: int, closing_length: float) -> dict:
+    """The System's ``line_*`` arrays of ``lines`` and its ``closing_*`` fields."""
+    return {"line_start": np.concatenate([[0], np.cumsum([len(x.nodes) for x in lines])
+                                          ]).astype(np.int64),
+            "line_node": np.concatenate([x.nodes for x in lines] + [np.zeros(0)]).astype(
+                np.int64),
+            "line_closed": np.array([int(x.closed) for x in lines], np.int64),
+            "line_ea": np.array([x.ea for x in lines], float),
+            "line_length": np.array([x.length for x in lines], float),
+            "line_rate": np.array([x.rate for x in lines], float),
+            "line_trigger": np.array([lines_kernel.TRIGGERS[x.trigger] for x in lines],
+                                     np.int64),
+            "line_delay": np.array([x.delay for x in lines], float),
+            "line_lock": np.array([x.lock for x in lines], float),
+            "closing_line": int(closing), "closing_length": float(closing_length)}
 
 
 def _check_initial_overlap(s: Scenario, sys: System, pos: np.ndarray) -> None:

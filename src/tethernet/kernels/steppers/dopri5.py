@@ -227,7 +227,11 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel):
             damp_state(0.0, 0.5 * h, 0.0, base, system, st, parallel)
             rhs(t, base, k[0], system, mem, work, None, split, parallel)
             st.counters[RHS_EVALUATIONS] += 1
-        # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B)
+        # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B). A step
+        # that lands on a stop takes its sixth stage (c = 1, in the solution) just before it:
+        # a stop may be a breakpoint of a law in time (an applied force, a winch), whose
+        # value from the right belongs to the next step, as does the last stage, its first
+        last = np.nextafter(t_new, -np.inf) if landing else t + C[5] * h
         for s in range(1, 7):
             stage_y = y_new if s == 6 else y_tmp
             for c in range(n_state):
@@ -237,8 +241,8 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel):
                 if a != 0.0:
                     for c in range(n_state):
                         stage_y[c] += a * k[q, c]
-            rhs(t_new if s == 6 else t + C[s] * h, stage_y, k[s], system, mem, work, None,
-                split, parallel)
+            rhs(t_new if s == 6 else last if s == 5 else t + C[s] * h, stage_y, k[s], system,
+                mem, work, None, split, parallel)
         st.counters[RHS_EVALUATIONS] += 6
         for c in range(n_state):
             err[c] = 0.0

@@ -1,0 +1,122 @@
+"""The chaser and its tether (docs/model.md §14.7): the chain's numbering and masses, the
+laws of a tethered net in free flight (momentum kept with the winch reeling, the thrust's
+impulse, the work-energy balance) and the towing of a captured free body."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import tethernet
+from tethernet import runner
+from tethernet.model.net import build_net
+from tethernet.model.scenario import ScenarioError, load_scenario
+from tethernet.model.system import assemble
+
+KEVLAR_2MM = 1440.0 * math.pi * 0.002 ** 2  # kg/m
+
+
+def _tethered(tether: dict, chaser: dict | None = None, base: str = "deployment", **extra):
+    data = load_scenario(base).to_dict()
+    data.update({"tether": {"enabled": True, **tether}, **extra})
+    if chaser is not None:
+        data["chaser"] = chaser
+    return tethernet.load_scenario(data)
+
+
+@pytest.mark.parametrize("attach", ["center", "bridle"])
+def test_tether_numbering_and_masses(attach):
+    """8 m of 2 mm Kevlar in 4 segments (2 m, 0.0362 kg each) from a 500 kg chaser: the tether
+    nodes 41, 42, 43 from the chaser's end (each one segment's mass), then the bridle's apex
+    (half a segment and half of its four 3 m threads), then the chaser (500 kg and half a
+    segment); threads 65.. from the chaser's end, the first segment being the winch line from
+    the chaser (node 44 or 45) to node 41; the tether holds node 15, or the corner masses by the
+    bridle; the total mass is the net's, the chaser's and the tether's."""
+    s = _tethered({"length": 8.0, "segments": 4, "attach": attach}, {"mass": 500.0})
+    model = assemble(s)
+    sys = model.system
+    net = build_net(s.net, s.material_table())
+    seg = 2.0 * KEVLAR_2MM
+    bridle = attach == "bridle"
+    chaser = 43 + bridle
+    assert sys.node_count == 44 + bridle
+    assert list(sys.line_node) == [chaser, 40] and sys.line_length[0] == pytest.approx(2.0)
+    assert np.allclose(sys.node_mass[40:43], seg, rtol=1e-12)
+    assert sys.node_mass[chaser] == pytest.approx(500.0 + seg / 2, rel=1e-12)
+    ends = list(zip(sys.thread_i[64:].tolist(), sys.thread_j[64:].tolist()))
+    if bridle:
+        assert ends == [(40, 41), (41, 42), (42, 43)] + [(43, k) for k in range(36, 40)]
+        assert sys.node_mass[43] == pytest.approx(seg / 2 + 4 * 3.0 * KEVLAR_2MM / 2)
+        assert np.allclose(sys.node_mass[36:40] - net.node_mass[36:40], 3.0 * KEVLAR_2MM / 2)
+    else:
+        assert ends == [(40, 41), (41, 42), (42, 14)]
+        assert sys.node_mass[14] - net.node_mass[14] == pytest.approx(seg / 2, rel=1e-12)
+        assert sys.node_radius[14] > net.node_radius[14]  # its sphere grows with its mass
+    tether_mass = 8.0 * KEVLAR_2MM + (4 * 3.0 * KEVLAR_2MM if bridle else 0.0)
+    assert sys.node_mass.sum() == pytest.approx(net.node_mass.sum() + 500.0 + tether_mass,
+                                                rel=1e-13)
+
+
+def test_tether_input_is_checked():
+    with pytest.raises(ScenarioError, match="chaser is not allowed without tether.enabled"):
+        load_scenario({"name": "x", "chaser": {"mass": 100.0}})
+    with pytest.raises(ScenarioError, match=r"tether.winch_lock_length = 3.0 .*less than the "
+                                            r"winch segment's natural length, 2 m"):
+        load_scenario({"name": "x", "tether": {"enabled": True, "length": 20.0,
+                                               "winch_rate": 1.0, "winch_lock_length": 3.0}})
+    with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].end"):
+        load_scenario({"name": "x", "tether": {"enabled": True},
+                       "chaser": {"thrust": [{"force": [1, 0, 0], "start": 2.0, "end": 1.0}]}})
+
+
+def test_a_tethered_net_keeps_its_momentum_while_the_winch_reels(tmp_path):
+    """The paper's deployment on an 8 m tether in 4 segments from a 50 kg chaser on a bridle,
+    the winch reeling in 0.5 m/s from 1 s: the tether snaps taut and pulls net and chaser
+    together, every force internal, so the momentum of all the nodes stays (1e-13 of
+    ``sum m |v|``); the winch's work closes the energy balance to 1e-4."""
+    s = _tethered({"length": 8.0, "segments": 4, "attach": "bridle", "winch_rate": 0.5,
+                   "winch_delay": 1.0}, {"mass": 50.0}, output={"interval": 0.01})
+    r = runner.run_model(assemble(s), tmp_path)
+    p = r.momentum
+    assert r.summary["momentum_drift"] < 1e-13
+    assert np.max(np.abs(p - p[0])) < 1e-13 * 4 * 0.5 * math.sqrt(6.0)
+    tension = r.thread_tension[:, 64:]
+    assert tension.max() > 0.0 and r.line_state[:, -1, 2].max() > 0.0  # taut, both parts
+    assert r.line_state[-1, -1, 1] < 2.0  # reeled in
+    assert r.summary["energy_balance_error"] < 1e-4
+
+
+def test_the_chasers_thrust_is_the_systems_impulse(tmp_path):
+    """The same tethered net with the chaser thrusting (0.2, 0, 3) N from 0.5 s to 2 s: the
+    momentum of all the nodes changes by the thrust's impulse, ``F (2 - 0.5)``, to 1e-12 of
+    it, and not before 0.5 s; the thrust's work closes the energy balance as well."""
+    force = np.array([0.2, 0.0, 3.0])
+    s = _tethered({"length": 8.0, "segments": 4, "attach": "bridle"},
+                  {"mass": 50.0, "thrust": [{"force": force.tolist(), "start": 0.5,
+                                             "end": 2.0}]}, output={"interval": 0.01})
+    r = runner.run_model(assemble(s), tmp_path)
+    p = r.momentum
+    before = r.time <= 0.5
+    assert np.max(np.abs(p[before] - p[0])) < 1e-12
+    assert np.max(np.abs(p[-1] - p[0] - force * 1.5)) < 1e-12 * np.linalg.norm(force * 1.5)
+    assert r.summary["momentum_drift"] is None  # an external force acts
+    assert r.summary["energy_balance_error"] < 1e-4
+
+
+@pytest.mark.slow
+def test_towing_a_captured_free_body(tmp_path):
+    """``capture-tow``: the net on its tether captures the free 153 kg shell, the drawstring
+    closes it, and from 6 s the 200 kg chaser thrusts 20 N away from it: the slack tether
+    snaps taut and tows net and body (the body moves along +Z, faster than 1 m/s, by the end),
+    the body stays enclosed, and the metrics give the tether's peak tension (about 2 kN) and
+    the chaser's distance."""
+    from tethernet.campaign.metrics import run_metrics
+
+    r = tethernet.run("capture-tow", out=tmp_path)
+    m = run_metrics(r)
+    assert m["captured"] and r.events["mouth_closed"] is not None
+    assert r.body_velocity[-1, 0, 2] > 1.0  # towed away from where the net pushed it
+    assert m["peak_tether_tension_N"] > 500.0 and 5.0 < m["chaser_distance_m"] < 25.0
+    assert r.summary["energy_balance_error"] < 1e-3
