@@ -62,15 +62,14 @@ def test_the_drawstrings_force_by_hand():
 
 
 def test_the_natural_length_law():
-    """``L0`` until ``t_s``, then ``L0 - rate (t - t_s)``, locked at ``L_lock``; the first
-    contact's trigger waits for a contact (nan: none yet); a negative rate pays out."""
-    system = SimpleNamespace(line_length=np.array([10.0, 10.0, 10.0]),
-                             line_rate=np.array([2.0, 2.0, -1.0]),
-                             line_lock=np.array([4.0, 4.0, 12.0]),
-                             line_trigger=np.array([lines.TRIGGER_TIME,
-                                                    lines.TRIGGER_FIRST_CONTACT,
-                                                    lines.TRIGGER_TIME]),
-                             line_delay=np.array([1.0, 0.5, 0.0]))
+    """``L0`` until ``t_s``, then ``L0 - rate (t - t_s)``, locked at ``L_lock``; an event's
+    trigger waits for the event (nan: not yet); a negative rate pays out."""
+    system = SimpleNamespace(line_length=np.array([10.0, 10.0, 10.0, 10.0]),
+                             line_rate=np.array([2.0, 2.0, -1.0, 1.0]),
+                             line_lock=np.array([4.0, 4.0, 12.0, 4.0]),
+                             line_trigger=np.array([lines.TRIGGERS[k] for k in (
+                                 "time", "first_contact", "time", "closing_locked")]),
+                             line_delay=np.array([1.0, 0.5, 0.0, 0.0]))
     law = lines.natural_length.py_func
     reel = lines.reel_start.py_func
     lines_reel_start, lines.reel_start = lines.reel_start, reel  # the law calls it
@@ -85,6 +84,10 @@ def test_the_natural_length_law():
         assert law(system, contact, 1, 3.5) == (8.0, -2.0)
         assert law(system, no_contact, 2, 1.0) == (11.0, 1.0)
         assert law(system, no_contact, 2, 3.0) == (12.0, 0.0)
+        locked = contact.copy()
+        locked[5] = 3.0  # layout.EVENT_CLOSING_LOCKED
+        assert law(system, contact, 3, 4.0) == (10.0, 0.0)
+        assert law(system, locked, 3, 4.0) == (9.0, -1.0)
     finally:
         lines.reel_start = lines_reel_start
 

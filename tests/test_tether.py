@@ -66,6 +66,9 @@ def test_tether_input_is_checked():
                                             r"winch segment's natural length, 2 m"):
         load_scenario({"name": "x", "tether": {"enabled": True, "length": 20.0,
                                                "winch_rate": 1.0, "winch_lock_length": 3.0}})
+    with pytest.raises(ScenarioError, match=r"winch_trigger = 'closing_locked' .*closing"):
+        load_scenario({"name": "x", "tether": {"enabled": True,
+                                               "winch_trigger": "closing_locked"}})
     with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].end"):
         load_scenario({"name": "x", "tether": {"enabled": True},
                        "chaser": {"thrust": [{"force": [1, 0, 0], "start": 2.0, "end": 1.0}]}})

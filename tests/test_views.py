@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import tethernet
-from tethernet.model.net import thread_topology
+from tethernet.model.net import chain_topology, thread_topology
 from tethernet.views import NetAnimation, animate, export_mat, export_vtk
 from tethernet.views._common import FrameReader, pick_rows
 from tethernet.views.cli import add_cli
@@ -96,6 +96,52 @@ def test_big_nets_are_drawn_on_a_coarser_grid():
     p23 = int(np.flatnonzero((ti == 1) & (tj == 2))[0])
     assert (coarse.a[0], coarse.b[0]) == (0, 2) and seg[0] == max(p12, p23)
     assert np.all(seg[-4:] == tension[-4:])  # corner threads kept as they are
+
+
+def test_a_chained_nets_coarse_grid_stands_for_every_segment():
+    """A net of 9 x 9 nodes whose threads are chains of 2 segments, drawn on a 5 x 5 grid: each
+    drawn segment stands for the 2 segments of each of its 2 threads, the corner threads for
+    their own 2, and only the four corner masses (not the interior nodes after them) are drawn
+    as corner masses."""
+    ns, n = 9, 2
+    paper_i, paper_j = thread_topology(ns)
+    ti, tj, _ = chain_topology(paper_i, paper_j, ns * ns + 4, n)
+    total = ns * ns + 4 + len(paper_i) * (n - 1)
+    fake = SimpleNamespace(net={"thread_i": ti + 1, "thread_j": tj + 1, "nodes_per_side": ns,
+                                "node_mass": np.ones(total), "thread_segments": n})
+    full = shown_net(fake, max_side=9)
+    assert list(full.corners) == [81, 82, 83, 84] and len(full.net_nodes) == total - 4
+    coarse = shown_net(fake, max_side=5)
+    tension = np.arange(len(ti), dtype=float)
+    seg = coarse.tension(tension)
+    p12 = int(np.flatnonzero((paper_i == 0) & (paper_j == 1))[0])
+    p23 = int(np.flatnonzero((paper_i == 1) & (paper_j == 2))[0])
+    assert (coarse.a[0], coarse.b[0]) == (0, 2)
+    assert seg[0] == max(n * p12 + 1, n * p23 + 1)  # the last segment of the later thread
+    assert np.all(seg[-4:] == tension[n * len(paper_i) - 4 * n + 1::n])
+
+
+def test_views_of_a_chained_net_on_a_tether(tmp_path):
+    """A deployment whose threads are chains of 2, on a bridle and tether to a chaser: the
+    movie draws the four corner masses alone as corner masses, the VTK export flags just
+    them, and the viewer's figure builds."""
+    r = tethernet.run("deployment", overrides={
+        "duration": 0.3, "output.interval": 0.05, "net.thread_segments": 2,
+        "tether.enabled": True, "tether.attach": "bridle", "tether.length": 6.0,
+        "tether.segments": 3, "tether.bridle_length": 6.0}, out=tmp_path / "run")
+    anim = NetAnimation(r, [0, len(r.time) - 1], dpi=40)
+    anim.draw(1)
+    x, _, _ = anim.corners.get_data_3d()
+    assert len(x) == 4
+    np.testing.assert_allclose(x, r.read("node_position", len(r.time) - 1)[36:40, 0])
+    pvd = export_vtk(r, tmp_path / "vtk")
+    import meshio
+
+    first = sorted((tmp_path / "vtk" / "net").glob("*.vtu"))[0]
+    flags = meshio.read(first).point_data["corner_mass"]
+    assert pvd.exists() and np.flatnonzero(flags).tolist() == [36, 37, 38, 39]
+    figure, times, rows = build_figure(r)
+    assert len(rows) == len(r.time)
 
 
 # ---------------------------------------------------------------- animation

@@ -17,21 +17,23 @@ along the line: ``T (u_out - u_in)``, ``u`` the segments' unit vectors.
 import math
 
 from . import kernel
-from .layout import (EVENT_CLOSING_LOCKED, EVENT_CLOSING_STARTED, EVENT_FIRST_CONTACT,
-                     EVENT_MOUTH_CLOSED)
+from .layout import (EVENT_CLOSING_LOCKED, EVENT_CLOSING_STARTED, EVENT_CLOSURE,
+                     EVENT_FIRST_CONTACT, EVENT_MOUTH_CLOSED)
 
-TRIGGER_TIME = 0
-TRIGGER_FIRST_CONTACT = 1
-TRIGGERS = {"time": TRIGGER_TIME, "first_contact": TRIGGER_FIRST_CONTACT}
+# a winch's trigger: t = 0, or an event of Memory.events (its index)
+TRIGGER_TIME = -1
+TRIGGERS = {"time": TRIGGER_TIME, "first_contact": EVENT_FIRST_CONTACT,
+            "closure": EVENT_CLOSURE, "closing_locked": EVENT_CLOSING_LOCKED}
 
 
 @kernel(inline="always")
 def reel_start(system, events, line):
-    """``t_s`` (s): the line's ``delay`` after its trigger, t = 0 or the first contact (nan
-    until there is one, ``Memory.events``)."""
-    if system.line_trigger[line] == TRIGGER_FIRST_CONTACT:
-        return events[EVENT_FIRST_CONTACT] + system.line_delay[line]
-    return system.line_delay[line]
+    """``t_s`` (s): the line's ``delay`` after its trigger, t = 0 or an event's instant (nan
+    until it happens, ``Memory.events``)."""
+    trigger = system.line_trigger[line]
+    if trigger == TRIGGER_TIME:
+        return system.line_delay[line]
+    return events[trigger] + system.line_delay[line]
 
 
 @kernel(inline="always")

@@ -149,7 +149,8 @@ class ClosingConfig:
     ``nodes`` (1-based; empty: the four corner masses in turn round the net, 37, 38, 40, 39 of
     the paper's) over frictionless pulleys, reeled in by winches in them at ``rate`` (m/s of
     the loop's natural length) from ``delay`` s after the ``trigger`` (``"time"``: t = 0;
-    ``"first_contact"``) until its natural length is ``lock_length`` (m), where it locks. Its
+    ``"first_contact"``; ``"closure"``, the paper's closure event) until its natural length is
+    ``lock_length`` (m), where it locks. Its
     natural length before that is ``length`` (m; unset: the loop's length in the fully
     deployed net, so that it is slack until the net has opened). The mouth counts as closed
     (event ``mouth_closed``) once the loop is at most ``closed_length`` long (m; unset: 1.5
@@ -160,7 +161,7 @@ class ClosingConfig:
     material: str = "kevlar"
     radius: float = field(default=0.001, metadata=POSITIVE)  # m
     length: float | None = field(default=None, metadata=POSITIVE)  # m
-    trigger: Literal["time", "first_contact"] = "first_contact"
+    trigger: Literal["time", "first_contact", "closure"] = "first_contact"
     delay: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
     rate: float = field(default=1.0, metadata=NON_NEGATIVE)  # m/s
     lock_length: float = field(default=4.0, metadata=POSITIVE)  # m
@@ -199,7 +200,8 @@ class TetherConfig:
     held by the net's central node (``attach = "center"``) or by a bridle of four threads of
     ``bridle_length`` m to the corner masses (``"bridle"``). Its first segment is the chaser's
     winch: its natural length changes at ``-winch_rate`` (m/s; > 0 reels in, < 0 pays out,
-    0 holds) from ``winch_delay`` s after the ``winch_trigger`` until it is
+    0 holds) from ``winch_delay`` s after the ``winch_trigger`` (``"time"``: t = 0, or the
+    instant of the event ``"first_contact"``, ``"closure"`` or ``"closing_locked"``) until it is
     ``winch_lock_length`` m (unset: a tenth of a segment reeling in, twice a segment paying
     out)."""
 
@@ -211,7 +213,7 @@ class TetherConfig:
     attach: Literal["center", "bridle"] = "center"
     bridle_length: float = field(default=3.0, metadata=POSITIVE)  # m
     winch_rate: float = 0.0  # m/s
-    winch_trigger: Literal["time", "first_contact"] = "time"
+    winch_trigger: Literal["time", "first_contact", "closure", "closing_locked"] = "time"
     winch_delay: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
     winch_lock_length: float | None = field(default=None, metadata=POSITIVE)  # m
 
@@ -750,6 +752,9 @@ def validate(s: Scenario) -> Scenario:
     node_count = s.net.sizes()[0]
     _check_closing(s.closing, node_count, mats)
     _check_tether(s.tether, s.chaser, mats)
+    if s.tether.enabled and s.tether.winch_trigger == "closing_locked" and not s.closing.enabled:
+        raise ScenarioError("tether.winch_trigger = 'closing_locked' is not allowed without "
+                            "closing.enabled = true: the drawstring never locks")
     for k, f in enumerate(s.applied_forces):
         _vector(f"applied_forces[{k}].force", f.force)
         _vector(f"applied_forces[{k}].rate", f.rate)

@@ -26,6 +26,22 @@ NODE_STYLES = (dict(ls="-", lw=2.6), dict(ls="--", lw=1.8), dict(ls="-.", lw=1.3
 EVENT_STYLES = {"first_contact": ("first contact", "tab:green", "--"),
                 "closure": ("closure", "tab:purple", "-."),
                 "reopen": ("re-opening", "tab:brown", ":")}
+#: the closing mechanism's events (docs/model.md §14.6), shown where a run has a drawstring
+CLOSING_EVENT_STYLES = {"closing_started": ("closing started", "tab:olive", "--"),
+                        "mouth_closed": ("mouth closed", "tab:cyan", "-."),
+                        "closing_locked": ("closing locked", "tab:gray", ":")}
+
+
+def event_style(key: str) -> tuple[str, str, str]:
+    """(label, colour, line style) of an event."""
+    return {**EVENT_STYLES, **CLOSING_EVENT_STYLES}[key]
+
+
+def shown_events(results) -> dict[str, float | None]:
+    """The events a figure shows: the capture events, and the closing mechanism's where the
+    run has a drawstring (``closing.enabled``)."""
+    closing = results.scenario.closing.enabled
+    return {k: t for k, t in results.events.items() if k in EVENT_STYLES or closing}
 TIME_LABEL = "t (s)"
 
 
@@ -70,10 +86,10 @@ def finish_time_axes(axes, results=None, legend_cols: int = 1) -> None:
 def mark_events(ax, results, label: bool = True) -> None:
     """Vertical lines at the first contact, closure and re-opening (docs/model.md §12), where
     known."""
-    for key, t in results.events.items():
+    for key, t in shown_events(results).items():
         if t is None:
             continue
-        name, color, ls = EVENT_STYLES[key]
+        name, color, ls = event_style(key)
         ax.axvline(t, color=color, ls=ls, lw=1.0, label=f"{name} {t:.3f} s" if label else None)
 
 

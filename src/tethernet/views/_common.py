@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plots.common import EVENT_STYLES, perpendicular_basis, unit
+from ..plots.common import event_style, perpendicular_basis, shown_events, unit
 
 #: rows read from the file at once
 BLOCK_ROWS = 16
@@ -165,8 +165,8 @@ def debris_mesh(d, center_hint: np.ndarray, half_size: float, segments: int = 40
 def event_states(results, t: float) -> list[tuple[str, str, float | None, bool]]:
     """``(key, label, event time or None, reached by t)`` of the capture events."""
     out = []
-    for key, t_ev in results.events.items():
-        label = EVENT_STYLES[key][0]
+    for key, t_ev in shown_events(results).items():
+        label = event_style(key)[0]
         out.append((key, label, t_ev, t_ev is not None and t >= t_ev - 1e-12))
     return out
 

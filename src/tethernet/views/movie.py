@@ -152,6 +152,8 @@ class NetAnimation:
         t = float(self.time[row])
         self.clock.set_text(f"t = {t:7.3f} s   {len(touch):4d} nodes on the debris")
         for key, label, t_ev, reached in event_states(self.results, t):
+            if key not in self.event_texts:  # the caption's row holds the capture events
+                continue
             color = EVENT_STYLES[key][1]
             txt = self.event_texts[key]
             if t_ev is None:
