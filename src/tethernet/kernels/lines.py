@@ -58,17 +58,24 @@ def _segment_count(system, line):
     return count if system.line_closed[line] else count - 1
 
 
+@kernel(inline="always")
+def _segment(pos, system, line, seg):
+    """Segment ``seg`` of line ``line``: its end nodes ``i -> j``, ``x_j - x_i`` and its
+    length."""
+    first = system.line_start[line]
+    count = system.line_start[line + 1] - first
+    i = system.line_node[first + seg]
+    j = system.line_node[first + (seg + 1) % count]
+    dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
+    return i, j, dx, dy, dz, math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
 @kernel
 def line_length(pos, system, line):
     """The length ``s`` (m) of line ``line`` through the nodes at ``pos``."""
-    first = system.line_start[line]
-    count = system.line_start[line + 1] - first
     length = 0.0
     for seg in range(_segment_count(system, line)):
-        i = system.line_node[first + seg]
-        j = system.line_node[first + (seg + 1) % count]
-        dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
-        length += math.sqrt(dx * dx + dy * dy + dz * dz)
+        length += _segment(pos, system, line, seg)[5]
     return length
 
 
@@ -82,16 +89,11 @@ def line_forces(t, pos, vel, system, events, force, state):
     dissipated = 0.0
     winch = 0.0
     for line in range(system.line_length.shape[0]):
-        first = system.line_start[line]
-        count = system.line_start[line + 1] - first
         segments = _segment_count(system, line)
         length = 0.0
         rate = 0.0
         for seg in range(segments):
-            i = system.line_node[first + seg]
-            j = system.line_node[first + (seg + 1) % count]
-            dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            i, j, dx, dy, dz, d = _segment(pos, system, line, seg)
             if d > 0.0:
                 length += d
                 rate += (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
@@ -105,10 +107,7 @@ def line_forces(t, pos, vel, system, events, force, state):
             tension = max(0.0, elastic + system.beta * k * (rate - natural_rate))
         if tension > 0.0:
             for seg in range(segments):
-                i = system.line_node[first + seg]
-                j = system.line_node[first + (seg + 1) % count]
-                dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
-                d = math.sqrt(dx * dx + dy * dy + dz * dz)
+                i, j, dx, dy, dz, d = _segment(pos, system, line, seg)
                 if d > 0.0:
                     f = tension / d
                     force[i, 0] += f * dx

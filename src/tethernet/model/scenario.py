@@ -169,9 +169,9 @@ class ClosingConfig:
 
 
 @dataclass(frozen=True)
-class Thrust:
-    """The chaser's thrust (world frame): ``F(t) = force + rate (t - start)`` for
-    ``start <= t < end``."""
+class ForceLaw:
+    """A force in time (world frame): ``F(t) = force + rate (t - start)`` for
+    ``start <= t < end``; the chaser's thrust."""
 
     force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N
     rate: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N/s
@@ -190,7 +190,7 @@ class ChaserConfig:
     material: str = "aluminium"
     position: list[float] | None = None  # m
     velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s
-    thrust: list[Thrust] = field(default_factory=list)
+    thrust: list[ForceLaw] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -226,14 +226,10 @@ class TetherConfig:
 
 
 @dataclass(frozen=True)
-class AppliedForce:
-    """A force on one node: ``F(t) = force + rate (t - start)`` for ``start <= t < end``."""
+class AppliedForce(ForceLaw):
+    """A force on one node, on the law of :class:`ForceLaw`."""
 
     node: int = field(default=1, metadata=_check(lambda v: v >= 1, "a node number >= 1"))
-    force: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N
-    rate: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N/s
-    start: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
-    end: float = field(default=math.inf, metadata={**POSITIVE, "infinite": True})  # s
 
 
 @dataclass(frozen=True)
