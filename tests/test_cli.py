@@ -65,7 +65,8 @@ def test_summary_json_keys(short_run):
     assert s["simulated_time_s"] == pytest.approx(0.05)
     assert s["steps_accepted"] > 0 and s["rhs_evaluations"] >= 6 * s["steps_accepted"]
     assert s["status"] == "complete"
-    assert set(s["events"]) == {"first_contact", "closure", "reopen"}
+    assert set(s["events"]) == {"first_contact", "closure", "reopen", "closing_started",
+                                "mouth_closed", "closing_locked"}
     assert s["energy_balance_error"] < 1e-4
     assert s["momentum_drift"] < 1e-10
 

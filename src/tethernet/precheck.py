@@ -25,7 +25,7 @@ SAMPLE_BYTES = {
     "node_thread_force_peak": (0, 8, 0), "contact_force": (0, 24, 0),
     "friction_state": (0, 1, 0), "friction_limit": (0, 8, 0),
     "tangential_velocity": (0, 24, 0), "friction_force": (0, 24, 0), "energy": (56, 0, 0),
-    "momentum": (24, 0, 0), "contact_count": (16, 0, 0), "line_state": (24, 0, 0)}
+    "momentum": (24, 0, 0), "contact_count": (16, 0, 0), "line_state": (24, 0, 0)}  # a line
 
 
 def _gb(nbytes: float) -> str:
@@ -66,18 +66,22 @@ def check_resources(s: Scenario, out: Path) -> None:
     samples (uncompressed) do not fit the free disk at ``out``."""
     ns = s.net.nodes_per_side
     nodes, threads = s.net.sizes()
+    # line_state: 24 bytes per line, the drawstring's and the tether's winch
+    table = {**SAMPLE_BYTES, "line_state": (24 * (s.closing.enabled + s.tether.enabled), 0, 0)}
 
     def row_bytes(names) -> int:
         return sum(fixed + nodes * per_node + threads * per_thread
-                   for fixed, per_node, per_thread in (SAMPLE_BYTES[n] for n in names))
+                   for fixed, per_node, per_thread in (table[n] for n in names))
 
     samples = sample_count(s)
     # the buffer holds every dataset; automatic chunks (0: at most 16 MB, see
     # runner.sample_rows) are left out
     buffer_rows = s.output.chunk_samples
     memory = {
-        f"net.nodes_per_side = {ns} and net.thread_segments = {s.net.thread_segments} give "
-        f"{nodes} nodes: lower them": nodes * NODE_BYTES,
+        f"net.nodes_per_side = {ns}" + (
+            f" gives {nodes} nodes: lower it" if s.net.thread_segments == 1 else
+            f" and net.thread_segments = {s.net.thread_segments} give {nodes} nodes: lower "
+            "them"): nodes * NODE_BYTES,
         f"duration = {s.duration:g} s with output.interval = {s.output.interval:g} s gives "
         f"{samples:.4g} samples: shorten duration or raise output.interval":
             samples * STOP_BYTES,
