@@ -11,8 +11,8 @@ import pytest
 import tethernet
 from tethernet import plots
 from tethernet.cli import main
-from tethernet.plots.common import (central_node, node_indices, read_nodes, tangent_bases,
-                                    time_slice)
+from tethernet.model.net import central_node
+from tethernet.plots.common import node_indices, read_nodes, tangent_bases, time_slice
 from tethernet.plots.deployment import default_groups
 from tethernet.plots.snapshots import default_times
 

@@ -123,3 +123,22 @@ def test_towing_a_captured_free_body(tmp_path):
     assert r.body_velocity[-1, 0, 2] > 1.0  # towed away from where the net pushed it
     assert m["peak_tether_tension_N"] > 500.0 and 5.0 < m["chaser_distance_m"] < 25.0
     assert r.summary["energy_balance_error"] < 1e-3
+
+
+def test_figures_name_the_tether_and_the_chaser():
+    """Figures label nodes by their part of the numbering (docs/model.md §14.7): the paper's
+    net of 40 nodes, a tether of 3 nodes after it, the chaser last; and a chained net's
+    interior nodes by their thread."""
+    from types import SimpleNamespace
+
+    from tethernet.plots.common import corner_mass_mask, node_name
+
+    fake = SimpleNamespace(net={"nodes_per_side": 6, "node_mass": np.ones(44),
+                                "net_node_count": 40, "thread_segments": 1})
+    names = [node_name(fake, k) for k in (14, 36, 40, 43)]
+    assert names == ["node 15", "node 37 (corner mass)", "node 41 (tether)", "node 44 (chaser)"]
+    assert np.flatnonzero(corner_mass_mask(fake)).tolist() == [36, 37, 38, 39]
+    chained = SimpleNamespace(net={"nodes_per_side": 6, "node_mass": np.ones(104 + 1),
+                                   "net_node_count": 104, "thread_segments": 2})
+    assert node_name(chained, 41) == "node 42 (interior of thread 2)"
+    assert node_name(chained, 104) == "node 105 (chaser)"

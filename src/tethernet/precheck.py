@@ -66,8 +66,9 @@ def check_resources(s: Scenario, out: Path) -> None:
     samples (uncompressed) do not fit the free disk at ``out``."""
     ns = s.net.nodes_per_side
     nodes, threads = s.net.sizes()
-    # line_state: 24 bytes per line, the drawstring's and the tether's winch
-    table = {**SAMPLE_BYTES, "line_state": (24 * (s.closing.enabled + s.tether.enabled), 0, 0)}
+    # line_state: per line, the drawstring's and the tether's winch
+    lines = s.closing.enabled + s.tether.enabled
+    table = {**SAMPLE_BYTES, "line_state": tuple(b * lines for b in SAMPLE_BYTES["line_state"])}
 
     def row_bytes(names) -> int:
         return sum(fixed + nodes * per_node + threads * per_thread

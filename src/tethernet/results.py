@@ -309,6 +309,18 @@ class Results:
         return out
 
 
+def net_nodes(results) -> tuple[int, np.ndarray, int | None]:
+    """How a run's nodes are numbered (docs/model.md §14.5, §14.7): the count of the net's own
+    nodes (the paper's, then a chained net's interior ones; a tether's and the chaser follow),
+    the four corner masses' 0-based indices ``Ns^2 .. Ns^2 + 3``, and the chaser's (the last
+    node; None without a tether)."""
+    ns = int(np.asarray(results.net["nodes_per_side"]).reshape(-1)[0])
+    total = len(results.net["node_mass"])
+    own = (int(np.asarray(results.net["net_node_count"]).reshape(-1)[0])
+           if "net_node_count" in results.net else total)
+    return own, np.arange(ns * ns, ns * ns + 4), (total - 1 if own < total else None)
+
+
 def moving_debris(results) -> bool:
     """Whether any debris of the run moves (free or prescribed)."""
     return any(d.motion != "fixed" for d in results.scenario.debris)

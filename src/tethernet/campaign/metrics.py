@@ -151,17 +151,6 @@ def _peak(results, name: str, columns: tuple = (), block: int = 256) -> float:
     return peak if math.isfinite(peak) else math.nan
 
 
-def _net_parts(results) -> tuple[int, np.ndarray, int | None]:
-    """The net's own nodes (the first ``own``: the paper's and a chained net's interior ones,
-    not a tether's), the corner masses' indices and the chaser's (None without one)."""
-    ns = int(np.asarray(results.net["nodes_per_side"]).reshape(-1)[0])
-    total = len(results.net["node_mass"])
-    own = int(np.asarray(results.net["net_node_count"]).reshape(-1)[0]) \
-        if "net_node_count" in results.net else total
-    chaser = total - 1 if own < total else None
-    return own, np.arange(ns * ns, ns * ns + 4), chaser
-
-
 def _none_nan(v) -> float:
     return math.nan if v is None else float(v)
 
@@ -177,10 +166,10 @@ def run_metrics(results) -> dict[str, Any]:
     scenario = results.scenario
     target = target_cylinder(scenario)
     last = results.read("node_position", -1)
-    own, corners, chaser = _net_parts(results)
-    if target is not None:
-        from ..results import debris_at
+    from ..results import debris_at, net_nodes
 
+    own, corners, chaser = net_nodes(results)
+    if target is not None:
         posed = debris_at(results, -1)[scenario.debris.index(target)]
         center, axis = posed.center, posed.axis
         out.update(enclosure(last[:own], center, axis, target.radius, target.height))

@@ -122,6 +122,13 @@ def grid_positions(nodes_per_side: int, spacing: float, corner_offset: float) ->
     return pos
 
 
+def central_node(nodes_per_side: int) -> int:
+    """0-based index of the net node at row and column ``(Ns - 1) // 2``: the centre of an odd
+    net, the nearest node to it of an even one (node 15 of the paper's Ns = 6 net, one of the
+    first to touch the cylinder's top face)."""
+    return ((nodes_per_side - 1) // 2) * (nodes_per_side + 1)
+
+
 def corner_signs() -> tuple[tuple[int, int], ...]:
     """(sx, sy) of corner masses Ns^2+1..Ns^2+4: (-,-), (+,-), (-,+), (+,+)."""
     return ((-1, -1), (1, -1), (-1, 1), (1, 1))

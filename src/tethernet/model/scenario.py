@@ -167,6 +167,10 @@ class ClosingConfig:
     lock_length: float = field(default=4.0, metadata=POSITIVE)  # m
     closed_length: float | None = field(default=None, metadata=POSITIVE)  # m
 
+    def mouth_length(self) -> float:
+        """The loop's length (m) at which the mouth counts as closed."""
+        return self.closed_length if self.closed_length is not None else 1.5 * self.lock_length
+
 
 @dataclass(frozen=True)
 class ForceLaw:
@@ -612,11 +616,11 @@ def _check_closing(c: ClosingConfig, node_count: int, materials) -> None:
     lengths (the lock length below the natural length)."""
     if not c.enabled:
         return
-    nodes = c.nodes or [node_count]  # the corner masses exist in every square net
+    # empty: the corner masses, which every square net has
     if c.nodes and (len(set(c.nodes)) < 3 or len(set(c.nodes)) != len(c.nodes)):
         raise ScenarioError(f"closing.nodes = {c.nodes!r} is not allowed: expected at least "
                             "three distinct node numbers (a loop)")
-    for k in nodes:
+    for k in c.nodes:
         if not 1 <= k <= node_count:
             raise ScenarioError(f"closing.nodes = {c.nodes!r} is not allowed: node {k} is not "
                                 f"a node number in 1..{node_count}")

@@ -88,10 +88,10 @@ def hertz_stiffness(radius: float, a: Material, b: Material, factor_a: float, fa
     return kbar
 
 
-def output_times(s: Scenario, laws: tuple[float, ...] = ()) -> tuple[np.ndarray, np.ndarray,
-                                                                     np.ndarray]:
-    """Stop times (samples and force-law breakpoints: the applied forces', and ``laws``, the
-    lines' winches' start and lock), which of them are samples and which are breakpoints."""
+def output_times(s: Scenario, laws: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stop times (the samples and ``laws``, the breakpoints of the laws in time: the applied
+    forces' and the thrust's start and end, the winches' start and lock), which of them are
+    samples and which are breakpoints."""
     dt = s.output.interval
     count = int(math.floor(s.duration / dt + 1e-9))
     samples = [np.arange(count + 1) * dt, [s.duration]]
@@ -101,8 +101,7 @@ def output_times(s: Scenario, laws: tuple[float, ...] = ()) -> tuple[np.ndarray,
             samples.append(t0 + np.arange(int(math.floor((t1 - t0) / w_dt + 1e-9)) + 1) * w_dt)
     sample_times = np.unique(np.round(np.concatenate(samples), 12))
     sample_times = sample_times[sample_times <= s.duration]
-    breaks = [t for f in s.applied_forces for t in (f.start, f.end) if 0.0 < t < s.duration]
-    breaks += [t for t in laws if 0.0 < t < s.duration]
+    breaks = [t for t in laws if 0.0 < t < s.duration]
     stops = np.unique(np.concatenate([sample_times, np.asarray(breaks, dtype=float)]))
     return stops, np.isin(stops, sample_times), np.isin(stops, np.asarray(breaks, dtype=float))
 
@@ -205,8 +204,7 @@ def assemble(s: Scenario, net: Net | None = None,
     closing = closing_line(s, net, materials)
     lines = [x for x in (closing, winch_line(s, tether)) if x is not None]
     closing_arrays = line_arrays(lines, 0 if closing is not None else -1,
-                                 s.closing.closed_length if s.closing.closed_length is not None
-                                 else 1.5 * s.closing.lock_length)
+                                 s.closing.mouth_length())
     # the applied forces, then the chaser's thrust
     forces = [(f.node - 1, f) for f in s.applied_forces] + (
         [(tether.chaser, f) for f in s.chaser.thrust] if tether is not None else [])
@@ -284,9 +282,9 @@ def assemble(s: Scenario, net: Net | None = None,
     atol = np.full(size, s.integrator.atol)
     atol[bristle_at: energy_at] = s.integrator.bristle_atol
     atol[energy_at: energy_at + ENERGY_COUNT] = s.integrator.energy_atol
-    law_times = [t for x in lines for t in x.law_times()] + (
-        [t for f in s.chaser.thrust for t in (f.start, f.end)] if tether is not None else [])
-    stops, is_sample, is_break = output_times(s, tuple(law_times))
+    law_times = ([t for _, f in forces for t in (f.start, f.end)]
+                 + [t for x in lines for t in x.law_times()])
+    stops, is_sample, is_break = output_times(s, law_times)
     return Model(s, net, system, y0, atol, stops, is_sample, is_break)
 
 

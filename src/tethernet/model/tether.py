@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .materials import Material
-from .net import Net
+from .net import Net, central_node
 from .scenario import Scenario
 
 
@@ -35,12 +35,6 @@ class Tether:
     winch_nodes: np.ndarray    # (2,) the winch line's ends: the chaser, the first tether node
     winch_length: float        # m, its natural length at the start
     winch_ea: float            # N
-
-
-def central_node(nodes_per_side: int) -> int:
-    """0-based index of the net node at row and column ``(Ns - 1) // 2`` (node 15 of the
-    paper's net: the centre of an odd net, the nearest to it of an even one)."""
-    return ((nodes_per_side - 1) // 2) * (nodes_per_side + 1)
 
 
 def attach_tether(net: Net, s: Scenario, materials: dict[str, Material]) -> Tether:
@@ -67,7 +61,7 @@ def attach_tether(net: Net, s: Scenario, materials: dict[str, Material]) -> Teth
         rest += [t.bridle_length] * 4
     rest = np.asarray(rest, float)
     thread_mass = mat.density * area * rest
-    stiffness = mat.young_modulus * area / rest if len(rest) else rest
+    stiffness = mat.young_modulus * area / rest
     count = chaser + 1
     mass = np.concatenate([net.node_mass, np.zeros(count - base)])
     mass[chaser] += c.mass

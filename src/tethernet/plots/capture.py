@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .common import (RUN_COLORS, central_node, collect_runs, debris_contacts,
-                     finish_time_axes, mark_impact_peaks, new_figure, node_indices, node_name,
-                     nodes_per_side, one_node, read_nodes, save, tangent_bases, time_slice,
-                     title, window_rows)
+from ..model.net import central_node
+from .common import (RUN_COLORS, collect_runs, debris_contacts, finish_time_axes,
+                     mark_impact_peaks, new_figure, node_indices, node_name, nodes_per_side,
+                     one_node, read_nodes, save, tangent_bases, time_slice, title, window_rows)
 
 FORCE_LABELS = ("$F_n$ (N)", "$F_{t1}$ (N)", "$F_{t2}$ (N)")
 

@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..results import net_nodes
+
 #: colours of successive runs in overlays (the first run is always the first colour)
 RUN_COLORS = ("tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple", "tab:brown")
 #: line styles of successive nodes that should coincide (symmetric groups)
@@ -141,9 +143,9 @@ def thread_segments(results) -> int:
 def corner_mass_mask(results) -> np.ndarray:
     """(N,) bool: the four corner masses, 0-based ``Ns^2 .. Ns^2 + 3``; a chained net's
     interior nodes, numbered after them (docs/model.md §14.5), are net nodes."""
-    ns2 = nodes_per_side(results) ** 2
-    k = np.arange(node_total(results))
-    return (k >= ns2) & (k < ns2 + 4)
+    mask = np.zeros(node_total(results), bool)
+    mask[net_nodes(results)[1]] = True
+    return mask
 
 
 def node_indices(results, nodes) -> list[int]:
@@ -174,12 +176,6 @@ def one_node(results, nodes, default: int) -> int:
     return idx[0]
 
 
-def central_node(ns: int) -> int:
-    """0-based index of the net node at row and column ``(Ns-1)//2``: node 15 of the
-    paper's Ns = 6 net, one of the first to touch the cylinder's top face."""
-    return ((ns - 1) // 2) * (ns + 1)
-
-
 def corner_nodes(ns: int) -> list[int]:
     """0-based corner nodes of the net: 1, Ns, Ns^2-Ns+1, Ns^2 in paper numbering."""
     return [0, ns - 1, ns * ns - ns, ns * ns - 1]
@@ -196,15 +192,18 @@ def diagonal_nodes(ns: int, count: int) -> list[int]:
 
 
 def node_name(results, k: int) -> str:
-    """``"node 15"``, ``"node 37 (corner mass)"`` or ``"node 41 (interior of thread 1)"``
-    for 0-based index ``k``."""
+    """``"node 15"``, ``"node 37 (corner mass)"``, ``"node 41 (interior of thread 1)"``,
+    ``"node 105 (tether)"`` or ``"node 110 (chaser)"`` for 0-based index ``k``."""
     ns2 = nodes_per_side(results) ** 2
+    own, _, chaser = net_nodes(results)
     if k < ns2:
         return f"node {k + 1}"
     if k < ns2 + 4:
         return f"node {k + 1} (corner mass)"
-    thread = (k - ns2 - 4) // (thread_segments(results) - 1) + 1
-    return f"node {k + 1} (interior of thread {thread})"
+    if k < own:
+        thread = (k - ns2 - 4) // (thread_segments(results) - 1) + 1
+        return f"node {k + 1} (interior of thread {thread})"
+    return f"node {k + 1} ({'chaser' if k == chaser else 'tether'})"
 
 
 # ---------------------------------------------------------------- partial reads
