@@ -87,7 +87,7 @@ def _pressed_on_the_cylinder(height: float, depth: float):
     system = model.system
     i = 7
     c = system.debris_center[0]
-    rc = system.debris_radius[0]
+    rc = system.debris_size[0, 0]
     y = model.y0.copy()
     n = model.node_count
     y[3 * n: 6 * n] = 0.0

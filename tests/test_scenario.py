@@ -85,7 +85,7 @@ BAD_INPUTS = [
                  "> 0", id="net_stiffness_factor<0"),
     pytest.param({"net": {"beta": "fast"}}, "net.beta", "auto", id="beta-string"),
     pytest.param({"net": {"beta": -1.0}}, "net.beta", ">= 0", id="beta<0"),
-    pytest.param({"debris": [{"type": "sphere"}]}, "debris[0].type", "cylinder",
+    pytest.param({"debris": [{"type": "torus"}]}, "debris[0].type", "cylinder",
                  id="unknown-debris-type"),
     pytest.param({"debris": [{"radius": -1.0}]}, "debris[0].radius", "> 0",
                  id="negative-debris-radius"),

@@ -327,8 +327,8 @@ def moving_debris(results) -> bool:
 
 
 def debris_at(results, row: int) -> list:
-    """The run's debris at sample ``row``: the scenario's, with each moving body's centre and
-    axis from the samples' ``body_position`` and ``body_orientation``."""
+    """The run's debris at sample ``row``: the scenario's, with each moving body's centre,
+    axis and x axis from the samples' ``body_position`` and ``body_orientation``."""
     from dataclasses import replace
 
     from .model.rigid import rotation_matrix
@@ -340,7 +340,8 @@ def debris_at(results, row: int) -> list:
     turns = results.read("body_orientation", row)
     return [d if d.motion == "fixed" else
             replace(d, center=[float(x) for x in centers[k]],
-                    axis=[float(x) for x in rotation_matrix(turns[k]) @ [0.0, 0.0, 1.0]])
+                    axis=[float(x) for x in rotation_matrix(turns[k])[:, 2]],
+                    x_axis=[float(x) for x in rotation_matrix(turns[k])[:, 0]])
             for k, d in enumerate(debris)]
 
 

@@ -9,8 +9,8 @@ import math
 
 from . import kernel
 
-from .bodies import FIXED, PRESCRIBED, body_motion, debris_pose, point_velocity
-from .geometry import debris_contact, debris_gap_bound
+from .bodies import FIXED, PRESCRIBED, body_motion, body_pose, debris_pose, point_velocity
+from .geometry import body_contact, debris_gap_bound
 from .laws import (FRICTION_NONE, LINEAR, bristle_force, hysteresis_lambda, normal_force,
                    tangential_law)
 from .layout import (INT_NEW_A, INT_NEW_B, INT_NEW_KIND, INT_PAIR_COUNT, INT_TUNNEL_NODE,
@@ -65,10 +65,12 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed):
     for d in range(system.debris_type.shape[0]):
         dtype = system.debris_type[d]
         cx, cy, cz, ax, ay, az = debris_pose(system, d, t, y)
+        _, _, _, qw, qx, qy, qz = body_pose(system, d, t, y)
         moving = system.debris_motion[d] != FIXED
         bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y)
-        rc = system.debris_radius[d]
-        hh = system.debris_half_height[d]
+        size = system.debris_size
+        reach = system.debris_reach[d]
+        root = system.debris_mesh_root[d]
         bfx, bfy, bfz = 0.0, 0.0, 0.0
         btx, bty, btz = 0.0, 0.0, 0.0
         for i in range(n):
@@ -76,13 +78,15 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed):
             radius = system.node_radius[i]
             # far from the body: no slot can touch (the margin keeps the slot's gap and rate
             # up to date just after a contact ends, for the event log)
-            if debris_gap_bound(dtype, px, py, pz, cx, cy, cz, ax, ay, az, rc, hh) > 2.0 * radius:
+            if debris_gap_bound(dtype, px, py, pz, cx, cy, cz, ax, ay, az, reach) > 2.0 * radius:
                 continue
             for f in range(system.debris_slot_count[d]):
                 k = slot_index(i, s_count, system.debris_slot_offset[d], f)
-                delta, nx, ny, nz, face = debris_contact(dtype, system.geometry_mode, f, px, py,
-                                                         pz, radius, cx, cy, cz, ax, ay, az,
-                                                         rc, hh)
+                delta, nx, ny, nz, face = body_contact(
+                    dtype, system.geometry_mode, f, px, py, pz, radius, cx, cy, cz, ax, ay, az,
+                    qw, qx, qy, qz, size[d, 0], size[d, 1], size[d, 2], root,
+                    system.mesh_triangle, system.mesh_normal, system.mesh_lo, system.mesh_hi,
+                    system.mesh_node)
                 work.slot_delta[k] = delta
                 vx, vy, vz = vel[i, 0], vel[i, 1], vel[i, 2]
                 lever = radius - delta

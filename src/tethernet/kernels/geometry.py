@@ -1,18 +1,23 @@
-"""Contact geometry between a node's sphere and a static debris body (docs/model.md §6).
+"""Contact geometry between a node's sphere and a debris body (docs/model.md §6, §14.8).
 
 Every function returns ``(delta, nx, ny, nz, face)``: the penetration (m, positive in
-contact, ``-inf`` where a face does not apply), the unit normal pointing out of the debris, and
-the face code.
+contact, ``-inf`` where a face does not apply or the body is farther than the query's reach),
+the unit normal pointing out of the debris, and the face code. The cylinder and the ground are
+met in the world frame, the box and the mesh in their body frame (:func:`body_contact`).
 """
 
 import math
 
 from . import kernel
-from .bodies import FIXED, body_motion
+from .bodies import FIXED, body_motion, rotate, rotate_back
 
 CYLINDER = 0
 GROUND = 1
-DEBRIS_TYPES = {"cylinder": CYLINDER, "ground": GROUND}
+SPHERE = 2
+BOX = 3
+MESH = 4
+DEBRIS_TYPES = {"cylinder": CYLINDER, "ground": GROUND, "sphere": SPHERE, "box": BOX,
+                "mesh": MESH}
 
 CLOSEST_POINT = 0
 FACES = 1
@@ -25,8 +30,19 @@ FACE_BOTTOM = 3
 FACE_TOP_RIM = 4
 FACE_BOTTOM_RIM = 5
 FACE_GROUND = 6
+FACE_SPHERE = 7
+# a box's or a mesh's face, edge and vertex (corner)
+FACE_BOX = 8
+FACE_BOX_EDGE = 9
+FACE_BOX_CORNER = 10
+FACE_MESH = 11
+FACE_MESH_EDGE = 12
+FACE_MESH_VERTEX = 13
 FACE_NAMES = {FACE_TOP: "top", FACE_LATERAL: "lateral", FACE_BOTTOM: "bottom",
-              FACE_TOP_RIM: "top rim", FACE_BOTTOM_RIM: "bottom rim", FACE_GROUND: "ground"}
+              FACE_TOP_RIM: "top rim", FACE_BOTTOM_RIM: "bottom rim", FACE_GROUND: "ground",
+              FACE_SPHERE: "sphere", FACE_BOX: "box face", FACE_BOX_EDGE: "box edge",
+              FACE_BOX_CORNER: "box corner", FACE_MESH: "mesh face", FACE_MESH_EDGE: "mesh edge",
+              FACE_MESH_VERTEX: "mesh vertex"}
 
 
 @kernel
@@ -123,6 +139,140 @@ def ground_contact(px, py, pz, radius_node, cx, cy, cz, nx, ny, nz):
     return radius_node - h, nx, ny, nz, FACE_GROUND
 
 
+@kernel(inline="always")
+def sphere_contact(px, py, pz, radius_node, cx, cy, cz, rs):
+    """Sphere against the solid sphere of radius ``rs`` about ``c``:
+    ``delta = R_i + r_s - |p - c|``, ``n = (p - c) / |p - c|``."""
+    wx, wy, wz = px - cx, py - cy, pz - cz
+    d = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if d == 0.0:
+        return radius_node + rs, 0.0, 0.0, 1.0, FACE_SPHERE
+    return radius_node + rs - d, wx / d, wy / d, wz / d, FACE_SPHERE
+
+
+@kernel(inline="always")
+def box_contact(px, py, pz, radius_node, hx, hy, hz):
+    """Sphere against the solid box ``|x| <= hx, |y| <= hy, |z| <= hz`` (the body frame).
+
+    Outside, the contact point ``q`` is ``p`` clamped to the box, ``n = (p - q) / |p - q|`` and
+    ``delta = R_i - |p - q|`` (a face, an edge or a corner as one, two or three coordinates are
+    clamped: the normal turns smoothly round an edge). A centre inside takes the nearest
+    face: ``delta = R_i + (h_k - |p_k|)``, ``n = sign(p_k) e_k``.
+    """
+    qx = min(max(px, -hx), hx)
+    qy = min(max(py, -hy), hy)
+    qz = min(max(pz, -hz), hz)
+    wx, wy, wz = px - qx, py - qy, pz - qz
+    clamped = int(wx != 0.0) + int(wy != 0.0) + int(wz != 0.0)
+    if clamped > 0:
+        d = math.sqrt(wx * wx + wy * wy + wz * wz)
+        face = FACE_BOX if clamped == 1 else (FACE_BOX_EDGE if clamped == 2 else FACE_BOX_CORNER)
+        return radius_node - d, wx / d, wy / d, wz / d, face
+    gx, gy, gz = hx - abs(px), hy - abs(py), hz - abs(pz)
+    if gx <= gy and gx <= gz:
+        return radius_node + gx, math.copysign(1.0, px), 0.0, 0.0, FACE_BOX
+    if gy <= gz:
+        return radius_node + gy, 0.0, math.copysign(1.0, py), 0.0, FACE_BOX
+    return radius_node + gz, 0.0, 0.0, math.copysign(1.0, pz), FACE_BOX
+
+
+@kernel(inline="always")
+def closest_on_triangle(px, py, pz, tri, t):
+    """The point of triangle ``tri[t]`` (vertices a, b, c) nearest ``p`` and its feature: 0
+    the face, 1-3 the edges ab, bc, ca, 4-6 the vertices a, b, c (Ericson, Real-Time Collision
+    Detection, 5.1.5: the Voronoi regions by barycentric tests)."""
+    ax, ay, az = tri[t, 0, 0], tri[t, 0, 1], tri[t, 0, 2]
+    abx, aby, abz = tri[t, 1, 0] - ax, tri[t, 1, 1] - ay, tri[t, 1, 2] - az
+    acx, acy, acz = tri[t, 2, 0] - ax, tri[t, 2, 1] - ay, tri[t, 2, 2] - az
+    apx, apy, apz = px - ax, py - ay, pz - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    if d1 <= 0.0 and d2 <= 0.0:
+        return ax, ay, az, 4
+    bpx, bpy, bpz = apx - abx, apy - aby, apz - abz
+    d3 = abx * bpx + aby * bpy + abz * bpz
+    d4 = acx * bpx + acy * bpy + acz * bpz
+    if d3 >= 0.0 and d4 <= d3:
+        return ax + abx, ay + aby, az + abz, 5
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        v = d1 / (d1 - d3)
+        return ax + v * abx, ay + v * aby, az + v * abz, 1
+    cpx, cpy, cpz = apx - acx, apy - acy, apz - acz
+    d5 = abx * cpx + aby * cpy + abz * cpz
+    d6 = acx * cpx + acy * cpy + acz * cpz
+    if d6 >= 0.0 and d5 <= d6:
+        return ax + acx, ay + acy, az + acz, 6
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        w = d2 / (d2 - d6)
+        return ax + w * acx, ay + w * acy, az + w * acz, 3
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
+        w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        return (ax + abx + w * (acx - abx), ay + aby + w * (acy - aby),
+                az + abz + w * (acz - abz), 2)
+    denom = 1.0 / (va + vb + vc)
+    v = vb * denom
+    w = vc * denom
+    return ax + v * abx + w * acx, ay + v * aby + w * acy, az + v * abz + w * acz, 0
+
+
+@kernel
+def mesh_contact(px, py, pz, radius_node, reach, root, tri, normals, lo, hi, nodes):
+    """Sphere against the closed triangle mesh whose hierarchy begins at node ``root``
+    (model/shapes.py's :class:`Mesh`; the body frame), within ``reach`` of the centre ``p``.
+
+    The nearest triangle's closest point ``q`` (walking the hierarchy depth-first, skipping
+    every box farther than the best so far) gives ``|p - q|``; the outward pseudo-normal
+    ``n_f`` of ``q``'s feature says the side: outside (``(p - q) . n_f >= 0``)
+    ``delta = R_i - |p - q|``, ``n = (p - q) / |p - q|``, which turns smoothly round edges and
+    vertices; inside ``delta = R_i + |p - q|``, ``n = (q - p) / |p - q|``. No triangle within
+    ``reach``: ``delta = -inf``.
+    """
+    best = reach * reach
+    best_t = -1
+    bqx, bqy, bqz = 0.0, 0.0, 0.0
+    feature = 0
+    k = root
+    end = nodes[root, 2]
+    while k < end:
+        gx = max(lo[k, 0] - px, px - hi[k, 0], 0.0)
+        gy = max(lo[k, 1] - py, py - hi[k, 1], 0.0)
+        gz = max(lo[k, 2] - pz, pz - hi[k, 2], 0.0)
+        gap = gx * gx + gy * gy + gz * gz
+        if gap > best:
+            k = nodes[k, 2]
+            continue
+        count = nodes[k, 1]
+        if count == 0:
+            k += 1
+            continue
+        first = nodes[k, 0]
+        for t in range(first, first + count):
+            qx, qy, qz, f = closest_on_triangle(px, py, pz, tri, t)
+            wx, wy, wz = px - qx, py - qy, pz - qz
+            dist2 = wx * wx + wy * wy + wz * wz
+            if dist2 < best:
+                best = dist2
+                best_t = t
+                bqx, bqy, bqz = qx, qy, qz
+                feature = f
+        k = nodes[k, 2]
+    if best_t < 0:
+        return -math.inf, 0.0, 0.0, 0.0, FACE_MESH
+    face = FACE_MESH if feature == 0 else (FACE_MESH_EDGE if feature < 4 else FACE_MESH_VERTEX)
+    fx, fy, fz = (normals[best_t, feature, 0], normals[best_t, feature, 1],
+                  normals[best_t, feature, 2])
+    wx, wy, wz = px - bqx, py - bqy, pz - bqz
+    dist = math.sqrt(best)
+    if dist == 0.0:
+        return radius_node, fx, fy, fz, face
+    if wx * fx + wy * fy + wz * fz >= 0.0:
+        return radius_node - dist, wx / dist, wy / dist, wz / dist, face
+    return radius_node + dist, -wx / dist, -wy / dist, -wz / dist, face
+
+
 @kernel
 def debris_slot_count(debris_type, geometry_mode):
     """Number of contact slots (faces that may touch at once) one node has with one body."""
@@ -142,15 +292,40 @@ def debris_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_nod
     return cylinder_closest_point(px, py, pz, radius_node, cx, cy, cz, ax, ay, az, rc, hh)
 
 
+@kernel(inline="always")
+def body_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node, cx, cy, cz,
+                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, tri, normals, lo, hi, nodes):
+    """One contact slot of a node with a body whose centre is ``c``, axis ``a`` and
+    orientation ``q`` (``a = R(q) e_z``), of size ``s`` (``System.debris_size``): the cylinder
+    and the ground as in :func:`debris_contact`, the sphere about ``c``; the box and the mesh
+    (hierarchy ``root``, within ``2 R_i``) with ``p`` taken into the body frame,
+    ``R(q)^T (p - c)``, and the normal back, ``R(q) n``."""
+    if debris_type == CYLINDER or debris_type == GROUND:
+        return debris_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node,
+                              cx, cy, cz, ax, ay, az, sx, sz)
+    if debris_type == SPHERE:
+        return sphere_contact(px, py, pz, radius_node, cx, cy, cz, sx)
+    bx, by, bz = rotate_back(qw, qx, qy, qz, px - cx, py - cy, pz - cz)
+    if debris_type == BOX:
+        delta, nx, ny, nz, face = box_contact(bx, by, bz, radius_node, sx, sy, sz)
+    else:
+        delta, nx, ny, nz, face = mesh_contact(bx, by, bz, radius_node, 2.0 * radius_node, root,
+                                               tri, normals, lo, hi, nodes)
+    wx, wy, wz = rotate(qw, qx, qy, qz, nx, ny, nz)
+    return delta, wx, wy, wz, face
+
+
 @kernel
-def debris_gap_bound(debris_type, px, py, pz, cx, cy, cz, ax, ay, az, rc, hh):
-    """A lower bound of the distance from ``p`` to the body (m), for cheap pruning."""
+def debris_gap_bound(debris_type, px, py, pz, cx, cy, cz, ax, ay, az, reach):
+    """A lower bound of the distance from ``p`` to the body (m), for cheap pruning: the
+    height above the ground, else the distance to the centre less the body's ``reach``
+    (``System.debris_reach``, its farthest point from the centre)."""
     if debris_type == GROUND:
         return (px - cx) * ax + (py - cy) * ay + (pz - cz) * az
     dx = px - cx
     dy = py - cy
     dz = pz - cz
-    return math.sqrt(dx * dx + dy * dy + dz * dz) - math.sqrt(rc * rc + hh * hh)
+    return math.sqrt(dx * dx + dy * dy + dz * dz) - reach
 
 
 @kernel
@@ -163,9 +338,8 @@ def displacement_limit(y, system, fraction):
     for d in range(system.debris_motion.shape[0]):
         if system.debris_motion[d] != FIXED:
             vx, vy, vz, wx, wy, wz = body_motion(system, d, 0.0, y)
-            reach = math.sqrt(system.debris_radius[d] ** 2 + system.debris_half_height[d] ** 2)
             surface = max(surface, math.sqrt(vx * vx + vy * vy + vz * vz)
-                          + math.sqrt(wx * wx + wy * wy + wz * wz) * reach)
+                          + math.sqrt(wx * wx + wy * wy + wz * wz) * system.debris_reach[d])
     h = math.inf
     for i in range(n):
         vx = y[3 * n + 3 * i]

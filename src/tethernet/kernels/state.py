@@ -46,8 +46,9 @@ class System(NamedTuple):
     debris_type: np.ndarray          # (D,) int
     debris_center: np.ndarray        # (D, 3) m
     debris_axis: np.ndarray          # (D, 3) unit
-    debris_radius: np.ndarray        # (D,) m
-    debris_half_height: np.ndarray   # (D,) m
+    debris_size: np.ndarray          # (D, 3) m: cylinder (R, R, H/2), sphere R, box half edges
+    debris_reach: np.ndarray         # (D,) m: farthest point of the body from its centre
+    debris_mesh_root: np.ndarray     # (D,) int: a mesh's first hierarchy node, else -1
     debris_slot_offset: np.ndarray   # (D,) int
     debris_slot_count: np.ndarray    # (D,) int
     debris_motion: np.ndarray        # (D,) int: bodies.FIXED, FREE or PRESCRIBED
@@ -58,6 +59,12 @@ class System(NamedTuple):
     debris_inverse_inertia: np.ndarray  # (D, 3, 3)
     debris_velocity: np.ndarray      # (D, 3) m/s (prescribed)
     debris_spin: np.ndarray          # (D, 3) rad/s, world frame (prescribed)
+    # the meshes' triangles and hierarchies, all meshes' one after the other (model/shapes.py)
+    mesh_triangle: np.ndarray        # (T, 3, 3) m, body frame
+    mesh_normal: np.ndarray          # (T, 7, 3) the features' outward pseudo-normals
+    mesh_lo: np.ndarray              # (B, 3) m, each hierarchy node's box
+    mesh_hi: np.ndarray              # (B, 3) m
+    mesh_node: np.ndarray            # (B, 3) int: first triangle, count (0: inner), skip
     body_count: int                  # free bodies (blocks in y)
     driven_bodies: int               # 1: a prescribed body does work on the net
     geometry_mode: int

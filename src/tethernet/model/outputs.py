@@ -128,7 +128,8 @@ CONTACT_EVENT_FIELDS: dict[str, ContactEventField] = {
     "body_a": ContactEventField("node number", "the node in contact", "i8"),
     "body_b": ContactEventField("node number or face code", "the other node (self-contact) or "
                                 "-face code (1 top, 2 lateral, 3 bottom, 4 top rim, 5 bottom "
-                                "rim, 6 ground)", "i8"),
+                                "rim, 6 ground, 7 sphere, 8-10 box face, edge, corner, 11-13 "
+                                "mesh face, edge, vertex)", "i8"),
     "debris": ContactEventField("index", "the debris body (0-based), -1 for self-contact",
                                 "i8"),
     "onset_s": ContactEventField("s", "start of the contact", "f8"),

@@ -1,7 +1,8 @@
 """Rigid-body data of the debris (docs/model.md §14): mass and inertia from the shape, the body
 frame's orientation, the initial angular velocity.
 
-A body's frame has its origin at the centre and its z axis along the cylinder's axis.
+A body's frame has its origin at the centre, its z axis along ``axis`` (the cylinder's axis)
+and, where ``x_axis`` is given, its x axis along that direction's part across ``axis``.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import math
 
 import numpy as np
 
+from . import shapes
 from .scenario import DebrisConfig
 
 
@@ -21,10 +23,13 @@ def _shell_fractions(radius: float, height: float) -> tuple[float, float]:
 
 
 def mass_of(d: DebrisConfig) -> float:
-    """``mass``, or ``density`` times the solid's volume ``pi R^2 H`` (or, with
-    ``wall_thickness`` t, the shell's area ``2 pi R (H + R)`` times t), kg."""
+    """``mass``, or ``density`` times the solid's volume (the cylinder's ``pi R^2 H``) or, with
+    ``wall_thickness`` t, the shell's area (the cylinder's ``2 pi R (H + R)``) times t, kg."""
     if d.mass is not None:
         return d.mass
+    if d.type != "cylinder":
+        volume, area = shapes.volume_and_area(d)
+        return d.density * (area * d.wall_thickness if d.wall_thickness is not None else volume)
     if d.wall_thickness is not None:
         return d.density * 2.0 * math.pi * d.radius * (d.height + d.radius) * d.wall_thickness
     return d.density * math.pi * d.radius ** 2 * d.height
@@ -35,9 +40,14 @@ def inertia_of(d: DebrisConfig) -> np.ndarray:
     shape with its mass. Solid cylinder: ``Ixx = Iyy = M (3 R^2 + H^2) / 12``,
     ``Izz = M R^2 / 2``. Closed thin shell (lateral mass ``M_l``, caps ``M_c`` in proportion to
     their areas): ``Izz = M_l R^2 + M_c R^2 / 2``,
-    ``Ixx = Iyy = M_l (R^2 / 2 + H^2 / 12) + M_c (R^2 / 4 + H^2 / 4)``."""
+    ``Ixx = Iyy = M_l (R^2 / 2 + H^2 / 12) + M_c (R^2 / 4 + H^2 / 4)``. Sphere: ``2 M R^2 / 5``
+    solid, ``2 M R^2 / 3`` shell. Box of edges ``a, b, c``: solid ``Ixx = M (b^2 + c^2) / 12``
+    and so on; a box's or a mesh's shell: :func:`shapes.shell_inertia` of its triangles; a solid
+    mesh: trimesh's volume integrals, scaled to ``M``."""
     if d.inertia is not None:
         return np.array(d.inertia, dtype=float)
+    if d.type != "cylinder":
+        return _shape_inertia(d, mass_of(d))
     m, r, h = mass_of(d), d.radius, d.height
     if d.wall_thickness is None:
         ixx, izz = m * (3.0 * r * r + h * h) / 12.0, 0.5 * m * r * r
@@ -49,9 +59,38 @@ def inertia_of(d: DebrisConfig) -> np.ndarray:
     return np.diag([ixx, ixx, izz])
 
 
-def orientation_of(axis) -> np.ndarray:
-    """The unit quaternion ``(w, x, y, z)`` of the shortest rotation taking the body's z axis
-    to ``axis``."""
+def _shape_inertia(d: DebrisConfig, m: float) -> np.ndarray:
+    """The inertia about the centre of a sphere, a box or a mesh of mass ``m`` (inertia_of)."""
+    shell = d.wall_thickness is not None
+    if d.type == "sphere":
+        return np.eye(3) * (2.0 / 3.0 if shell else 0.4) * m * d.radius ** 2
+    if d.type == "box" and not shell:
+        a2, b2, c2 = (float(x) ** 2 for x in d.size)
+        return np.diag([b2 + c2, a2 + c2, a2 + b2]) * m / 12.0
+    if d.type == "box":
+        return shapes.shell_inertia(*shapes.box_mesh(d.size), m)
+    mesh = shapes.load_mesh(d)
+    if shell:
+        return shapes.shell_inertia(mesh.vertices, mesh.faces, m)
+    import trimesh
+
+    tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    return np.asarray(tm.moment_inertia, dtype=float) * (m / tm.volume)
+
+
+def orientation_of(axis, x_axis=None) -> np.ndarray:
+    """The unit quaternion ``(w, x, y, z)`` of the rotation taking the body's z axis to
+    ``axis``: the shortest one, or, with ``x_axis``, the one that also takes the body's x axis
+    to ``x_axis``'s part across ``axis``."""
+    if x_axis is not None:
+        from scipy.spatial.transform import Rotation
+
+        z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+        x = np.asarray(x_axis, dtype=float)
+        x = x - np.dot(x, z) * z
+        x /= np.linalg.norm(x)
+        xyzw = Rotation.from_matrix(np.c_[x, np.cross(z, x), z]).as_quat()
+        return np.array([xyzw[3], xyzw[0], xyzw[1], xyzw[2]])
     a = np.asarray(axis, dtype=float)
     a = a / np.linalg.norm(a)
     c = float(a[2])  # e_z . a

@@ -241,6 +241,12 @@ class DebrisConfig:
     """A body the net can touch (docs/model.md §6, §14).
 
     ``type = "cylinder"``: ``radius``, ``height``, ``center`` and the ``axis`` direction.
+    ``type = "sphere"``: ``radius`` and ``center``. ``type = "box"``: edge lengths ``size``
+    along the body frame's x, y and z. ``type = "mesh"``: the closed triangle mesh in the file
+    ``mesh`` (a path, relative to the scenario file's folder, or ``"builtin:NAME"`` for one
+    shipped with the package), in ``mesh_units``, its centroid at ``center`` (docs/model.md
+    §14.8). The body frame's z axis is ``axis``; its x axis is ``x_axis``'s part across it, or
+    where no ``x_axis`` is given, the shortest rotation's from the frame's z to ``axis``.
     ``type = "ground"``: the half-space below the plane through ``center`` with normal ``axis``.
 
     ``motion``: ``"fixed"`` (infinitely massive, at rest), ``"free"`` (a rigid body of
@@ -253,11 +259,15 @@ class DebrisConfig:
     always fixed.
     """
 
-    type: Literal["cylinder", "ground"] = "cylinder"
+    type: Literal["cylinder", "ground", "sphere", "box", "mesh"] = "cylinder"
     center: list[float] = field(default_factory=lambda: [0.0, 0.0, -2.0])
     axis: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    x_axis: list[float] | None = None
     radius: float = field(default=1.0, metadata=POSITIVE)
     height: float = field(default=2.0, metadata=POSITIVE)
+    size: list[float] | None = None  # m, a box's edges along the body's x, y, z
+    mesh: str | None = None
+    mesh_units: Literal["m", "cm", "mm"] = "m"
     material: str = "aluminium"
     motion: Literal["fixed", "free", "prescribed"] = "fixed"
     mass: float | None = field(default=None, metadata=POSITIVE)  # kg
@@ -679,10 +689,43 @@ def _check_orbit(o: OrbitConfig) -> None:
                             f"cosine is {cosine:.3g})")
 
 
+def _check_shape(k: int, d: DebrisConfig) -> None:
+    """The shape's fields of ``debris[k]``: a box's ``size``, a mesh's file (loaded and
+    checked here, so that a bad mesh stops the run before any work), ``x_axis``."""
+    where = f"debris[{k}]"
+    if (d.size is not None) != (d.type == "box"):
+        raise ScenarioError(f"{where}.size is " + (
+            "needed with type = 'box': its edge lengths [x, y, z] in m" if d.size is None else
+            f"not allowed with type = {d.type!r}: only a box has a size"))
+    if d.size is not None and (len(d.size) != 3 or not all(
+            isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in d.size)):
+        raise ScenarioError(f"{where}.size = {d.size!r} is not allowed: expected 3 positive "
+                            "edge lengths [x, y, z] in m")
+    if (d.mesh is not None) != (d.type == "mesh"):
+        raise ScenarioError(f"{where}.mesh is " + (
+            "needed with type = 'mesh': a file (STL, OBJ, PLY, ...) or 'builtin:NAME'"
+            if d.mesh is None else f"not allowed with type = {d.type!r}"))
+    if d.x_axis is not None:
+        _vector(f"{where}.x_axis", d.x_axis, unit=True)
+        a = [v / math.hypot(*d.axis) for v in d.axis]
+        x = [v / math.hypot(*d.x_axis) for v in d.x_axis]
+        if abs(sum(p * q for p, q in zip(a, x))) > 1.0 - 1e-6:
+            raise ScenarioError(f"{where}.x_axis = {d.x_axis!r} is not allowed: expected a "
+                                f"direction not along {where}.axis = {d.axis!r}")
+    if d.type == "mesh":
+        from . import shapes
+
+        try:
+            shapes.load_mesh(d)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{where}.mesh = {exc}") from None
+
+
 def _check_body(k: int, d: DebrisConfig) -> None:
     """The motion's fields of ``debris[k]``: what each motion needs, and nothing it would
     ignore; a mass and an inertia that a body can have."""
     where = f"debris[{k}]"
+    _check_shape(k, d)
     given = [name for name in ("mass", "density", "wall_thickness", "inertia")
              if getattr(d, name) is not None]
     if d.type == "ground" and d.motion != "fixed":
@@ -712,9 +755,13 @@ def _check_body(k: int, d: DebrisConfig) -> None:
     if (d.mass is None) == (d.density is None):
         raise ScenarioError(f"{where}.motion = 'free' needs its mass: give {where}.mass (kg) or "
                             f"{where}.density (kg/m^3), one of the two")
-    if d.wall_thickness is not None and 2.0 * d.wall_thickness >= min(2.0 * d.radius, d.height):
+    thinnest = {"cylinder": lambda: min(2.0 * d.radius, d.height),
+                "sphere": lambda: 2.0 * d.radius, "box": lambda: min(d.size),
+                "mesh": lambda: math.inf}[d.type]()
+    if d.wall_thickness is not None and 2.0 * d.wall_thickness >= thinnest:
         raise ScenarioError(f"{where}.wall_thickness = {d.wall_thickness!r} is not allowed: "
-                            "expected a thin wall, less than the radius and half the height")
+                            "expected a thin wall, less than half the body's thinnest "
+                            f"dimension ({thinnest:g} m)")
     if d.inertia is not None:
         import numpy as np
 
@@ -927,7 +974,19 @@ def load_scenario(source: str | Path | Scenario | dict,
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"scenario {text_source!r}: invalid TOML: {exc}") from exc
+    if text_source not in builtin_names():
+        _resolve_meshes(data, Path(text_source).resolve().parent)
     return from_dict(data, overrides)
+
+
+def _resolve_meshes(data: dict, folder: Path) -> None:
+    """Make every debris' relative ``mesh`` path relative to the scenario file's ``folder``
+    (absolute, so that the results file's scenario finds it from anywhere)."""
+    debris = data.get("debris")
+    for d in debris if isinstance(debris, list) else []:
+        m = d.get("mesh") if isinstance(d, dict) else None
+        if isinstance(m, str) and not m.startswith("builtin:") and not Path(m).is_absolute():
+            d["mesh"] = str(folder / m)
 
 
 def parse_override(item: str) -> tuple[str, Any]:

@@ -16,6 +16,7 @@ from ..kernels.layout import (BODY_ANGULAR_VELOCITY, BODY_BLOCK, BODY_CENTER, BO
 from ..kernels.state import System, net_parts
 from .materials import Material, effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
+from . import shapes
 from .rigid import angular_velocity_of, inertia_of, mass_of, orientation_of, rotation_matrix
 from .scenario import OrbitConfig, Scenario, ScenarioError
 from .tether import Tether, attach_tether, tether_state
@@ -149,18 +150,15 @@ def assemble(s: Scenario, net: Net | None = None,
             pair_alpha[a, b] = p.alpha_c if p is not None else 0.0
 
     d_count = len(s.debris)
-    d_type = np.array([geometry.DEBRIS_TYPES[d.type] for d in s.debris], dtype=np.int64)
-    d_center = np.array([d.center for d in s.debris], dtype=float).reshape(d_count, 3)
-    d_axis = np.array([_unit(d.axis) for d in s.debris], dtype=float).reshape(d_count, 3)
-    d_radius = np.array([d.radius for d in s.debris], dtype=float)
-    d_half = np.array([d.height / 2.0 for d in s.debris], dtype=float)
+    shaped = shape_arrays(s.debris, mode)
+    d_type = shaped["debris_type"]
     d_slots = np.array([geometry.debris_slot_count(t, mode) for t in d_type], dtype=np.int64)
     d_offset = np.concatenate([[0], np.cumsum(d_slots)[:-1]]).astype(np.int64) \
         if d_count else np.zeros(0, np.int64)
     slots_per_node = int(d_slots.sum())
     bodies_at = body_offset.py_func(n, slots_per_node)
     d_motion = np.array([bodies.MOTIONS[d.motion] for d in s.debris], dtype=np.int64)
-    d_orientation = np.array([orientation_of(d.axis) for d in s.debris]).reshape(d_count, 4)
+    d_orientation = shaped["debris_orientation"]
     free = [k for k, d in enumerate(s.debris) if d.motion == "free"]
     d_block = np.full(d_count, -1, np.int64)
     d_block[free] = bodies_at + BODY_BLOCK * np.arange(len(free), dtype=np.int64)
@@ -195,11 +193,11 @@ def assemble(s: Scenario, net: Net | None = None,
             tables["c_lin"][i, d] = (2.0 * s.contact.linear_damping_ratio
                                      * math.sqrt(net.node_mass[i] * k_lin))
 
-    cylinders = [k for k, d in enumerate(s.debris) if d.type == "cylinder"]
-    # closure: the corner masses about the first cylinder's axis (a net with corner masses)
+    bodies_shaped = [k for k, d in enumerate(s.debris) if d.type != "ground"]
+    # closure: the corner masses about the first body's axis (a net with corner masses)
     has_corners = net.nodes_per_side >= 2 and net.node_count >= net.nodes_per_side ** 2 + 4
-    closure = cylinders[0] if cylinders and has_corners else -1
-    closure_radius = s.debris[closure].radius if closure >= 0 else 0.0
+    closure = bodies_shaped[0] if bodies_shaped and has_corners else -1
+    closure_radius = shapes.closure_radius(s.debris[closure]) if closure >= 0 else 0.0
 
     closing = closing_line(s, net, materials)
     lines = [x for x in (closing, winch_line(s, tether)) if x is not None]
@@ -233,13 +231,10 @@ def assemble(s: Scenario, net: Net | None = None,
         force_rate=np.array([f.rate for _, f in forces], dtype=float).reshape(m_forces, 3),
         force_start=np.array([f.start for _, f in forces], dtype=float),
         force_end=np.array([f.end for _, f in forces], dtype=float),
-        debris_type=d_type, debris_center=d_center, debris_axis=d_axis,
-        debris_radius=d_radius, debris_half_height=d_half, debris_slot_offset=d_offset,
-        debris_slot_count=d_slots, debris_motion=d_motion, debris_orientation=d_orientation,
-        debris_block=d_block, debris_mass=d_mass, debris_inertia=d_inertia,
+        **shaped, debris_slot_offset=d_offset, debris_slot_count=d_slots,
+        debris_motion=d_motion, debris_block=d_block, debris_mass=d_mass, debris_inertia=d_inertia,
         debris_inverse_inertia=np.linalg.inv(d_inertia), debris_velocity=d_velocity,
         debris_spin=d_spin, body_count=len(free), driven_bodies=int(any(prescribed)),
-        geometry_mode=int(mode),
         normal_model=int(laws.NORMAL_MODELS[s.contact.normal]),
         friction_model=int(laws.FRICTION_MODELS[s.contact.friction]),
         self_contact=int(s.contact.self_contact), hertz_exponent=float(n_exp),
@@ -353,16 +348,70 @@ def line_arrays(lines: list[Line], closing: int, closing_length: float) -> dict:
             "closing_line": int(closing), "closing_length": float(closing_length)}
 
 
+def shape_arrays(debris, mode: int) -> dict:
+    """The System's fields of the debris' shapes and poses at t = 0 (``debris_type``, centre,
+    axis, orientation, size, reach, the meshes and ``geometry_mode``): what
+    :func:`contact_at` needs."""
+    count = len(debris)
+    return {"debris_type": np.array([geometry.DEBRIS_TYPES[d.type] for d in debris], np.int64),
+            "debris_center": np.array([d.center for d in debris], float).reshape(count, 3),
+            "debris_axis": np.array([_unit(d.axis) for d in debris], float).reshape(count, 3),
+            "debris_orientation": np.array([orientation_of(d.axis, d.x_axis)
+                                            for d in debris]).reshape(count, 4),
+            "debris_size": np.array([shapes.half_size(d) for d in debris],
+                                    float).reshape(count, 3),
+            "debris_reach": np.array([shapes.reach(d) for d in debris], float),
+            "geometry_mode": int(mode), **_mesh_arrays(debris)}
+
+
+def _mesh_arrays(debris) -> dict[str, np.ndarray]:
+    """The System's ``mesh_*`` arrays and ``debris_mesh_root``: every mesh body's triangles and
+    hierarchy (model/shapes.py) one after the other, each mesh's node indices shifted to its
+    place."""
+    roots = np.full(len(debris), -1, np.int64)
+    parts = []
+    triangles = nodes = 0
+    for k, d in enumerate(debris):
+        if d.type != "mesh":
+            continue
+        m = shapes.load_mesh(d)
+        roots[k] = nodes
+        parts.append((m, m.nodes + [triangles, 0, nodes]))
+        triangles += len(m.triangles)
+        nodes += len(m.nodes)
+    return {"debris_mesh_root": roots,
+            "mesh_triangle": np.concatenate([m.triangles for m, _ in parts]
+                                            + [np.zeros((0, 3, 3))]),
+            "mesh_normal": np.concatenate([m.normals for m, _ in parts]
+                                          + [np.zeros((0, 7, 3))]),
+            "mesh_lo": np.concatenate([m.lo for m, _ in parts] + [np.zeros((0, 3))]),
+            "mesh_hi": np.concatenate([m.hi for m, _ in parts] + [np.zeros((0, 3))]),
+            "mesh_node": np.concatenate([n for _, n in parts]
+                                        + [np.zeros((0, 3), np.int64)]).astype(np.int64)}
+
+
+def contact_at(shaped, d: int, slot: int, p, radius: float, center=None, orientation=None):
+    """``(delta, nx, ny, nz, face)`` of a node at ``p`` (radius ``radius``) with debris ``d``
+    in its contact slot ``slot`` (geometry.body_contact), the body at ``center`` and
+    ``orientation`` (its quaternion), by default its pose at t = 0. ``shaped``: the System, or
+    anything with the attributes of :func:`shape_arrays`."""
+    c = shaped.debris_center[d] if center is None else np.asarray(center, float)
+    q = shaped.debris_orientation[d] if orientation is None else np.asarray(orientation, float)
+    a = shaped.debris_axis[d] if orientation is None else rotation_matrix(q)[:, 2]
+    return geometry.body_contact(
+        int(shaped.debris_type[d]), shaped.geometry_mode, slot, *map(float, p), float(radius),
+        *map(float, c), *map(float, a), *map(float, q), *map(float, shaped.debris_size[d]),
+        int(shaped.debris_mesh_root[d]), shaped.mesh_triangle, shaped.mesh_normal,
+        shaped.mesh_lo, shaped.mesh_hi, shaped.mesh_node)
+
+
 def _check_initial_overlap(s: Scenario, sys: System, pos: np.ndarray) -> None:
     """Debris that overlaps the net at t = 0 is an input error: a contact needs an onset
     (docs/model.md §6)."""
     for d in range(len(s.debris)):
         for i in range(sys.node_count):
             for f in range(int(sys.debris_slot_count[d])):
-                delta = geometry.debris_contact(
-                    int(sys.debris_type[d]), sys.geometry_mode, f, *pos[i],
-                    float(sys.node_radius[i]), *sys.debris_center[d], *sys.debris_axis[d],
-                    float(sys.debris_radius[d]), float(sys.debris_half_height[d]))[0]
+                delta = contact_at(sys, d, f, pos[i], sys.node_radius[i])[0]
                 if delta > 0.0:
                     raise ScenarioError(
                         f"debris[{d}] overlaps node {i + 1} at t = 0 (penetration "

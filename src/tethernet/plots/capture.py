@@ -237,7 +237,8 @@ def friction(results, out_path, nodes=None, *, window=None):
     ft = results.read("friction_force", (rows, k))
     vt = results.read("tangential_velocity", (rows, k))
     pos = results.read("node_position", (rows, k))
-    _, e1, e2 = tangent_bases(results, pos, k, hits[0].debris if hits else 0)
+    _, e1, e2 = tangent_bases(results, pos, k, hits[0].debris if hits else 0,
+                              np.arange(len(results.time))[rows])
     touching = state >= 0
 
     def angle(w):

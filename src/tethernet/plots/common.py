@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..results import net_nodes
+from ..model.rigid import orientation_of
+from ..results import debris_at, net_nodes
 
 #: colours of successive runs in overlays (the first run is always the first colour)
 RUN_COLORS = ("tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple", "tab:brown")
@@ -298,27 +299,30 @@ def perpendicular_basis(a) -> tuple[np.ndarray, np.ndarray]:
     return u, np.cross(a, u)
 
 
-def tangent_bases(results, positions: np.ndarray, k: int, debris_index: int):
+def tangent_bases(results, positions: np.ndarray, k: int, debris_index: int, rows=None):
     """Contact normal ``n`` and the tangent directions ``t1``, ``t2`` of the stored
-    ``contact_force`` components (SAMPLE_FIELDS: t1 = frame X on caps and ground, the body
-    axis on the lateral face and rims, t2 = n x t1) for node ``k`` at each row of
-    ``positions`` (rows, 3), against debris ``debris_index``; each result is (rows, 3)."""
+    ``contact_force`` components (SAMPLE_FIELDS: the body axis on a cylinder's lateral face and
+    rims, else frame X; t2 = n x t1) for node ``k`` at each row of ``positions`` (rows, 3),
+    against debris ``debris_index`` (at its pose of the sample ``rows``, when given); each
+    result is (rows, 3)."""
+    from types import SimpleNamespace
+
     from ..kernels import geometry
     from ..kernels.steppers.common import tangent_basis
+    from ..model.system import contact_at, shape_arrays
 
-    d = results.scenario.debris[debris_index]
-    a = unit(d.axis)
-    kind = geometry.DEBRIS_TYPES[d.type]
+    debris = results.scenario.debris
+    shaped = SimpleNamespace(**shape_arrays(debris, geometry.CLOSEST_POINT))
     radius = float(results.net["node_radius"][k])
     n = np.empty_like(positions)
     t1 = np.empty_like(positions)
     t2 = np.empty_like(positions)
     for row, p in enumerate(np.asarray(positions, float)):
-        _, nx, ny, nz, face = geometry.debris_contact(
-            kind, geometry.CLOSEST_POINT, 0, p[0], p[1], p[2], radius, *map(float, d.center),
-            *a, float(d.radius), 0.5 * float(d.height))
+        d = (debris_at(results, int(rows[row])) if rows is not None else debris)[debris_index]
+        q = orientation_of(d.axis, d.x_axis)
+        _, nx, ny, nz, face = contact_at(shaped, debris_index, 0, p, radius, d.center, q)
         n[row] = nx, ny, nz
-        basis = tangent_basis(nx, ny, nz, face, *a)
+        basis = tangent_basis(nx, ny, nz, face, *unit(d.axis))
         t1[row], t2[row] = basis[:3], basis[3:]
     return n, t1, t2
 
@@ -326,23 +330,22 @@ def tangent_bases(results, positions: np.ndarray, k: int, debris_index: int):
 def debris_points(debris, center_hint: np.ndarray, half_size: float) -> np.ndarray:
     """Points bounding each debris body, for the axis limits of 3-D views (a ground plane
     contributes the point of the plane nearest to ``center_hint``)."""
+    from ..views._common import debris_mesh
+
     pts = []
     for d in debris:
         c, a = np.asarray(d.center, float), unit(d.axis)
-        if d.type == "cylinder":
-            u, v = perpendicular_basis(a)
-            for s in (-0.5, 0.5):
-                for ang in np.linspace(0, 2 * np.pi, 9):
-                    pts.append(c + s * d.height * a
-                               + d.radius * (np.cos(ang) * u + np.sin(ang) * v))
-        else:
+        if d.type == "ground":
             pts.append(center_hint - np.dot(center_hint - c, a) * a)
+        else:
+            pts.extend(debris_mesh(d, center_hint, half_size, segments=8)[0])
     return np.array(pts).reshape(-1, 3)
 
 
 def draw_debris(ax, debris, center_hint: np.ndarray, half_size: float) -> list:
-    """Draw the debris on a 3-D axes: a cylinder (lateral surface and caps) or a square patch
-    of ground plane of half-side ``half_size`` under ``center_hint``; return the artists."""
+    """Draw the debris on a 3-D axes: a cylinder (lateral surface and caps), another body's
+    triangulated surface, or a square patch of ground plane of half-side ``half_size`` under
+    ``center_hint``; return the artists."""
     artists = []
     for d in debris:
         c, a = np.asarray(d.center, float), unit(d.axis)
@@ -360,6 +363,14 @@ def draw_debris(ax, debris, center_hint: np.ndarray, half_size: float) -> list:
                 artists.append(ax.plot_surface(*np.moveaxis(disk, -1, 0), color="0.45",
                                                alpha=0.35, linewidth=0))
                 artists += ax.plot(*(c + cap * a + d.radius * ring).T, color="0.3", lw=0.6)
+        elif d.type != "ground":
+            from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+            from ..views._common import debris_mesh
+
+            pts, tri = debris_mesh(d, center_hint, half_size)
+            artists.append(ax.add_collection3d(Poly3DCollection(
+                pts[tri], facecolor="0.55", edgecolor="0.35", linewidths=0.2, alpha=0.35)))
         else:
             o = center_hint - np.dot(center_hint - c, a) * a
             g = np.linspace(-half_size, half_size, 2)

@@ -136,26 +136,23 @@ def debris_extent(debris, lo: np.ndarray, hi: np.ndarray, margin: float = 0.5):
 
 
 def debris_mesh(d, center_hint: np.ndarray, half_size: float, segments: int = 40):
-    """Triangulated surface of one debris body: ``(points (P, 3), triangles (F, 3))``.
+    """Triangulated surface of one debris body at its pose: ``(points (P, 3), triangles
+    (F, 3))``.
 
-    A cylinder is its lateral surface and both caps (``segments`` around); a ground plane is
-    the square of half-side ``half_size`` of the plane under ``center_hint``.
+    A closed body is its shape's surface (model/shapes.py: a cylinder with ``segments``
+    around, a sphere, a box, a mesh) turned and moved to ``center``, ``axis`` and ``x_axis``;
+    a ground plane is the square of half-side ``half_size`` of the plane under
+    ``center_hint``.
     """
+    from ..model import shapes
+    from ..model.rigid import orientation_of, rotation_matrix
+
     c, a = np.asarray(d.center, float), unit(d.axis)
+    if d.type != "ground":
+        pts, tri = shapes.surface(d, segments)
+        turn = rotation_matrix(orientation_of(d.axis, d.x_axis))
+        return c + pts @ turn.T, tri
     u, v = perpendicular_basis(a)
-    if d.type == "cylinder":
-        ang = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
-        ring = d.radius * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v)
-        bottom = c - 0.5 * d.height * a + ring
-        top = c + 0.5 * d.height * a + ring
-        pts = np.vstack([bottom, top, [c - 0.5 * d.height * a], [c + 0.5 * d.height * a]])
-        n = segments
-        k = np.arange(n)
-        k1 = (k + 1) % n
-        side = np.vstack([np.c_[k, k1, n + k], np.c_[k1, n + k1, n + k]])
-        caps = np.vstack([np.c_[np.full(n, 2 * n), k1, k], np.c_[np.full(n, 2 * n + 1),
-                                                                  n + k, n + k1]])
-        return pts, np.vstack([side, caps]).astype(np.int64)
     o = center_hint - np.dot(center_hint - c, a) * a
     corners = np.array([o + half_size * (su * u + sv * v)
                         for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1))])

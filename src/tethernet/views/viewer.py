@@ -140,7 +140,7 @@ def build_figure(results, max_frames: int = MAX_FRAMES, max_side: int = MAX_SIDE
         pts, tri = debris_mesh(d, center, half)
         traces.append(go.Mesh3d(
             x=pts[:, 0], y=pts[:, 1], z=pts[:, 2], i=tri[:, 0], j=tri[:, 1], k=tri[:, 2],
-            color="lightslategray" if d.type == "cylinder" else "tan", opacity=0.45,
+            color="tan" if d.type == "ground" else "lightslategray", opacity=0.45,
             flatshading=True, name=f"debris {n} ({d.type})", hoverinfo="name",
             showlegend=True))
         lo, hi = np.minimum(lo, pts.min(0)), np.maximum(hi, pts.max(0))

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import kernel
 from ..bodies import FREE, body_kinetic_energy, body_motion, body_pose, debris_pose
-from ..geometry import FACE_BOTTOM, FACE_GROUND, FACE_TOP, displacement_limit
+from ..geometry import FACE_BOTTOM_RIM, FACE_LATERAL, FACE_TOP_RIM, displacement_limit
 from ..layout import (ACCEPTED, ENERGY_COUNT, INT_PAIR_COUNT, OK, RHS_EVALUATIONS,
                       SAMPLE_ACCUMULATED, SAMPLE_CONTACT_ELASTIC, SAMPLE_EVALUATIONS,
                       SAMPLE_KINETIC, SAMPLE_THREAD_ELASTIC, SCALAR_CONTACT_ENERGY,
@@ -139,14 +139,15 @@ def step_done(y, system, work, st, smp):
 
 @kernel
 def tangent_basis(nx, ny, nz, face, ax, ay, az):
-    """``t1``: the frame X axis on caps and the ground, the body axis on the lateral face and
-    rims, projected on the tangent plane; ``t2 = n x t1``."""
-    if face == FACE_TOP or face == FACE_BOTTOM or face == FACE_GROUND:
+    """``t1``: the body axis on a cylinder's lateral face and rims, else the frame X axis
+    (Y where the normal is within 26 degrees of X), projected on the tangent plane;
+    ``t2 = n x t1``."""
+    if face == FACE_LATERAL or face == FACE_TOP_RIM or face == FACE_BOTTOM_RIM:
+        rx, ry, rz = ax, ay, az
+    else:
         rx, ry, rz = 1.0, 0.0, 0.0
         if abs(nx) > 0.9:
             rx, ry, rz = 0.0, 1.0, 0.0
-    else:
-        rx, ry, rz = ax, ay, az
     rn = rx * nx + ry * ny + rz * nz
     tx, ty, tz = rx - rn * nx, ry - rn * ny, rz - rn * nz
     m = math.sqrt(tx * tx + ty * ty + tz * tz)

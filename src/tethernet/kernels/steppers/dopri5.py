@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 from .. import kernel
-from ..geometry import debris_contact
-from ..bodies import FREE, debris_pose, rotate, unit_quaternion
+from ..geometry import body_contact
+from ..bodies import FREE, body_pose, debris_pose, rotate, unit_quaternion
 from ..layout import (ACCEPTED, BODY_CENTER, BODY_ORIENTATION, CLOCK_PREVIOUS, CLOCK_STEP,
                       CLOCK_TIME, DONE, FAIL_OTHER, FAIL_TIME, FAIL_VALUE, FAIL_WHERE, INT_NEW_A,
                       INT_NEW_B, INT_NEW_KIND, LOG_FULL, NOT_FINITE, ONSET_RETRIES, OK, PAUSED,
@@ -113,9 +113,12 @@ def _dense(y, k, h, theta, c):
 
 @kernel
 def _dense_pose(system, d, t, y, k, h, theta):
-    """Debris ``d``'s centre and axis at ``t + theta h``, a free body's on the dense output."""
+    """Debris ``d``'s centre, axis and orientation at ``t + theta h``, a free body's on the
+    dense output: ``(cx, cy, cz, ax, ay, az, qw, qx, qy, qz)``."""
     if system.debris_motion[d] != FREE:
-        return debris_pose(system, d, t + theta * h, y)
+        cx, cy, cz, ax, ay, az = debris_pose(system, d, t + theta * h, y)
+        _, _, _, qw, qx, qy, qz = body_pose(system, d, t + theta * h, y)
+        return cx, cy, cz, ax, ay, az, qw, qx, qy, qz
     b = system.debris_block[d]
     o = b + BODY_ORIENTATION
     qw, qx, qy, qz = unit_quaternion(_dense(y, k, h, theta, o), _dense(y, k, h, theta, o + 1),
@@ -123,7 +126,7 @@ def _dense_pose(system, d, t, y, k, h, theta):
                                      _dense(y, k, h, theta, o + 3))
     ax, ay, az = rotate(qw, qx, qy, qz, 0.0, 0.0, 1.0)
     return (_dense(y, k, h, theta, b + BODY_CENTER), _dense(y, k, h, theta, b + BODY_CENTER + 1),
-            _dense(y, k, h, theta, b + BODY_CENTER + 2), ax, ay, az)
+            _dense(y, k, h, theta, b + BODY_CENTER + 2), ax, ay, az, qw, qx, qy, qz)
 
 
 @kernel
@@ -144,12 +147,14 @@ def _onset_penetration(theta, t, y, k, h, system, work):
     while d + 1 < system.debris_slot_offset.shape[0] and system.debris_slot_offset[d + 1] <= local:
         d += 1
     f = local - system.debris_slot_offset[d]
-    cx, cy, cz, ax, ay, az = _dense_pose(system, d, t, y, k, h, theta)
-    delta, _, _, _, _ = debris_contact(
+    cx, cy, cz, ax, ay, az, qw, qx, qy, qz = _dense_pose(system, d, t, y, k, h, theta)
+    size = system.debris_size
+    delta, _, _, _, _ = body_contact(
         system.debris_type[d], system.geometry_mode, f, _dense(y, k, h, theta, 3 * i),
         _dense(y, k, h, theta, 3 * i + 1), _dense(y, k, h, theta, 3 * i + 2),
-        system.node_radius[i], cx, cy, cz, ax, ay, az, system.debris_radius[d],
-        system.debris_half_height[d])
+        system.node_radius[i], cx, cy, cz, ax, ay, az, qw, qx, qy, qz, size[d, 0], size[d, 1],
+        size[d, 2], system.debris_mesh_root[d], system.mesh_triangle, system.mesh_normal,
+        system.mesh_lo, system.mesh_hi, system.mesh_node)
     return delta
 
 
