@@ -252,6 +252,27 @@ def test_capture_free_conserves_momentum(capture_free_run):
     np.testing.assert_allclose(centre - centre[0], np.outer(r.time, velocity), atol=1e-9)
 
 
+def test_event_log_points_lie_on_the_body(capture_free_run):
+    """Every node-debris contact's logged point, in the moving body's own frame, lies on the
+    cylinder's surface (its penetration as a point is 0 to rounding), the caps' points at
+    z = +-H/2 and the lateral face's at r = R."""
+    from types import SimpleNamespace
+
+    from tethernet.kernels import geometry
+    from tethernet.model.system import contact_at, shape_arrays
+
+    r = capture_free_run
+    ev = r.contact_events
+    on_body = ev["debris"] >= 0
+    assert on_body.sum() > 20
+    d = r.scenario.debris[0]
+    shaped = SimpleNamespace(**shape_arrays([d], geometry.CLOSEST_POINT))
+    for x, y, z in zip(ev["point_x"][on_body], ev["point_y"][on_body], ev["point_z"][on_body]):
+        delta = contact_at(shaped, 0, 0, [x, y, z], 0.0, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0])[0]
+        assert abs(delta) < 1e-9
+    assert np.all(np.isnan(ev["point_x"][~on_body]))
+
+
 def test_capture_free_balances_energy_and_moves_the_body(capture_free_run):
     r = capture_free_run
     assert r.summary["energy_balance_error"] < 1e-4

@@ -321,9 +321,35 @@ def test_node_on_a_mesh_face_is_the_node_on_the_box(tmp_path):
     np.testing.assert_allclose(mesh.node_velocity[-1], box.node_velocity[-1], rtol=1e-8)
     assert mesh.contact_events["exit_speed_ratio"][0] == pytest.approx(
         box.contact_events["exit_speed_ratio"][0], rel=1e-8)
-    # the event log's body_b is minus the face code
-    assert -int(mesh.contact_events["body_b"][0]) == g.FACE_MESH
-    assert -int(box.contact_events["body_b"][0]) == g.FACE_BOX
+    # the event log's body_b is minus the face code; the contact point (body frame) on the top
+    for r, face in ((mesh, g.FACE_MESH), (box, g.FACE_BOX)):
+        ev = r.contact_events
+        assert -int(ev["body_b"][0]) == face
+        assert ev["point_z"][0] == pytest.approx(0.5, abs=1e-12)
+        assert ev["point_x"][0] == pytest.approx(0.1 + 0.5 * ev["onset_s"][0], abs=1e-4)
+        assert ev["point_y"][0] == pytest.approx(0.2 + 0.3 * ev["onset_s"][0], abs=1e-4)
+
+
+@pytest.mark.slow
+def test_two_free_bodies(tmp_path):
+    """The paper's net falls on a free box and a free hollow sphere side by side, no friction,
+    no gravity: each body is pushed (the event log names both), the nodes' and bodies' linear
+    momentum is kept and the energy balance closes."""
+    data = load_scenario("capture", {"duration": 2.3, "contact.friction": "none"}).to_dict()
+    data["environment"] = {"gravity": [0.0, 0.0, 0.0]}
+    data["debris"] = [
+        {"type": "box", "size": [2.0, 1.0, 1.0], "center": [0.0, 1.2, -1.5],
+         "x_axis": [1.0, 0.2, 0.0], "motion": "free", "density": 500.0},
+        {"type": "sphere", "radius": 0.6, "center": [0.0, -1.0, -1.6], "motion": "free",
+         "mass": 40.0, "wall_thickness": 0.01},
+    ]
+    r = tethernet.run(data, out=tmp_path / "run")
+    assert r.status == "complete"
+    assert {0, 1} <= set(np.unique(r.contact_events["debris"]).tolist())
+    assert np.linalg.norm(r.body_velocity[-1, 0]) > 1e-3
+    assert np.linalg.norm(r.body_velocity[-1, 1]) > 1e-3
+    assert r.summary["momentum_drift"] < 1e-10
+    assert r.summary["energy_balance_error"] < 1e-4
 
 
 def test_shipped_meshes_are_the_scripts(tmp_path):
@@ -343,3 +369,31 @@ def test_shipped_meshes_are_the_scripts(tmp_path):
         assert m.volume > 0
     m = shapes.load_mesh(DebrisConfig(type="mesh", mesh="builtin:envisat-like.stl"))
     assert np.ptp(m.vertices[:, 2]) == pytest.approx(26.04, abs=1e-5)
+
+
+@pytest.mark.slow
+def test_views_draw_a_turning_mesh(tmp_path):
+    """The movie, the HTML viewer and the VTK export draw a mesh body at each frame's pose: the
+    shipped satellite, prescribed to turn a quarter turn about X (its long body z axis from
+    world Z to -Y), far below the net."""
+    pytest.importorskip("plotly")
+    meshio = pytest.importorskip("meshio")
+    from tethernet.views.export import export_vtk
+    from tethernet.views.movie import animate
+    from tethernet.views.viewer import view
+
+    data = load_scenario("capture", {"duration": 0.5}).to_dict()
+    data["debris"] = [{"type": "mesh", "mesh": "builtin:envisat-like.stl",
+                       "center": [0.0, 0.0, -40.0], "motion": "prescribed",
+                       "angular_velocity": [math.pi, 0.0, 0.0]}]
+    data["output"] = {"interval": 0.05}
+    r = tethernet.run(data, out=tmp_path / "run")
+    html = view(r, tmp_path / "run.html").read_text()
+    assert html.count('"type":"mesh3d"') >= len(r.time)
+    export_vtk(r, tmp_path / "vtk")
+    files = sorted((tmp_path / "vtk" / "debris").glob("debris_*.vtu"))
+    first, last = meshio.read(files[0]), meshio.read(files[-1])
+    assert len(first.cells_dict["triangle"]) == 36
+    assert np.ptp(first.points[:, 2]) == pytest.approx(26.04, abs=1e-4)  # long along Z
+    assert np.ptp(last.points[:, 1]) == pytest.approx(26.04, abs=1e-4)   # along Y at the end
+    assert animate(r, tmp_path / "run.gif", fps=4, speed=1.0, dpi=30).stat().st_size > 0

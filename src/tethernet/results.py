@@ -286,7 +286,7 @@ class Results:
     @property
     def contact_events(self) -> dict[str, np.ndarray]:
         rows = self._read("contact_events")
-        return {name: rows[name] for name in EVENT_DTYPE.names}
+        return {name: rows[name] for name in rows.dtype.names}  # a file's own columns
 
     @property
     def events(self) -> dict[str, float | None]:

@@ -136,7 +136,7 @@ def grow_log(mem, rows: int):
     """``mem`` with a contact-event log of ``rows`` rows (empty: the driver flushes it before),
     so that no ``output.event_log_capacity`` stalls a run with more contacts in progress than
     the log has rows (the stepper keeps one free per contact in progress)."""
-    log = {name: np.zeros(rows, getattr(mem, name).dtype)
+    log = {name: np.zeros((rows,) + getattr(mem, name).shape[1:], getattr(mem, name).dtype)
            for name in mem._fields if name.startswith("log_") and name != "log_count"}
     return mem._replace(**log)
 

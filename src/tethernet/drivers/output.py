@@ -39,7 +39,8 @@ def event_rows(mem, start: int, stop: int) -> np.ndarray:
                       ("restitution", mem.log_restitution),
                       ("exit_speed_ratio", mem.log_exit_ratio),
                       ("peak_normal_force", mem.log_peak_force),
-                      ("peak_time_s", mem.log_peak_time)):
+                      ("peak_time_s", mem.log_peak_time), ("point_x", mem.log_point[:, 0]),
+                      ("point_y", mem.log_point[:, 1]), ("point_z", mem.log_point[:, 2])):
         rows[name] = src[start:stop]
     return rows
 
@@ -55,14 +56,15 @@ def open_contacts(model: Model, mem) -> np.ndarray:
         v0 = mem.slot_v0[k]
         rows.append((i + 1, -mem.slot_face[k], d, mem.slot_onset[k], math.nan, v0,
                      1.0 - system.slot_alpha[i, d] * v0, math.nan, mem.slot_peak_force[k],
-                     mem.slot_peak_time[k]))
+                     mem.slot_peak_time[k], *mem.slot_point[k]))
     n = system.node_count
     for q in range(int(mem.pair_count[0])):
         i, j = divmod(int(mem.pair_key[q]), n)
         v0 = mem.pair_v0[q]
         alpha = system.pair_alpha[system.node_material[i], system.node_material[j]]
         rows.append((i + 1, j + 1, -1, mem.pair_onset[q], math.nan, v0, 1.0 - alpha * v0,
-                     math.nan, mem.pair_peak_force[q], mem.pair_peak_time[q]))
+                     math.nan, mem.pair_peak_force[q], mem.pair_peak_time[q], math.nan,
+                     math.nan, math.nan))
     return np.array(rows, dtype=EVENT_DTYPE)
 
 

@@ -20,7 +20,7 @@ from . import kernel
 
 from .laws import BRISTLE_UNDAMPED, FRICTION_NONE, JOHNSON, hysteresis_lambda, tangential_law
 from .broadphase import find_contacts
-from .bodies import debris_pose, normalise_orientations
+from .bodies import body_pose, debris_pose, normalise_orientations, rotate_back
 from .contact import find_pair, pair_hertz_stiffness
 from .lines import closing_events
 from .layout import (ENERGY_BRISTLE_RESET, EVENT_CLOSURE, EVENT_FIRST_CONTACT, EVENT_REOPEN,
@@ -31,7 +31,8 @@ from .layout import (ENERGY_BRISTLE_RESET, EVENT_CLOSURE, EVENT_FIRST_CONTACT, E
 
 
 @kernel
-def _log(mem, a, b, debris, onset, end, v0, restitution, exit_ratio, peak, peak_time):
+def _log(mem, a, b, debris, onset, end, v0, restitution, exit_ratio, peak, peak_time, px, py,
+         pz):
     c = mem.log_count[0]
     mem.log_a[c] = a
     mem.log_b[c] = b
@@ -43,6 +44,9 @@ def _log(mem, a, b, debris, onset, end, v0, restitution, exit_ratio, peak, peak_
     mem.log_exit_ratio[c] = exit_ratio
     mem.log_peak_force[c] = peak
     mem.log_peak_time[c] = peak_time
+    mem.log_point[c, 0] = px
+    mem.log_point[c, 1] = py
+    mem.log_point[c, 2] = pz
     mem.log_count[0] = c + 1
 
 
@@ -53,6 +57,22 @@ def _crossing(t, t_prev, delta, ddot):
         tc = t - delta / ddot
         return min(max(tc, t_prev), t)
     return t
+
+
+@kernel
+def _note_point(t, y, system, mem, work, i, d, k):
+    """Keep slot ``k``'s contact point ``x_i - (R_i - delta) n`` in debris ``d``'s body frame,
+    ``R^T (q - c)``, at ``t`` (its first accepted step in contact), for the event log."""
+    radius = system.node_radius[i]
+    lever = radius - work.slot_delta[k]
+    cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y)
+    bx, by, bz = rotate_back(qw, qx, qy, qz,
+                             y[3 * i] - lever * work.slot_normal[k, 0] - cx,
+                             y[3 * i + 1] - lever * work.slot_normal[k, 1] - cy,
+                             y[3 * i + 2] - lever * work.slot_normal[k, 2] - cz)
+    mem.slot_point[k, 0] = bx
+    mem.slot_point[k, 1] = by
+    mem.slot_point[k, 2] = bz
 
 
 @kernel
@@ -105,6 +125,7 @@ def update_memory(t, t_prev, y, system, mem, work, fail, atol):
                         mem.slot_face[k] = work.slot_face[k]
                         mem.slot_peak_force[k] = fn
                         mem.slot_peak_time[k] = t
+                        _note_point(t, y, system, mem, work, i, d, k)
                         mem.stats[STAT_BEGUN] += 1
                         first = mem.events[EVENT_FIRST_CONTACT]
                         if math.isnan(first) or onset < first:
@@ -147,7 +168,8 @@ def update_memory(t, t_prev, y, system, mem, work, fail, atol):
                     _log(mem, i + 1, -mem.slot_face[k], d, mem.slot_onset[k],
                          _crossing(t, t_prev, delta, ddot), v0,
                          1.0 - system.slot_alpha[i, d] * v0, exit_ratio,
-                         mem.slot_peak_force[k], mem.slot_peak_time[k])
+                         mem.slot_peak_force[k], mem.slot_peak_time[k], mem.slot_point[k, 0],
+                         mem.slot_point[k, 1], mem.slot_point[k, 2])
                     mem.slot_active[k] = 0
                     if system.friction_model != FRICTION_NONE:
                         # the bristle and its stored energy go with the contact
@@ -272,7 +294,7 @@ def _merge_pairs(t, t_prev, y, found, system, mem, work):
         alpha = system.pair_alpha[system.node_material[i], system.node_material[j]]
         _log(mem, i + 1, j + 1, -1, mem.pair_onset[o], _crossing(t, t_prev, delta, ddot), v0,
              1.0 - alpha * v0, -ddot / v0 if v0 > 0.0 else math.nan, mem.pair_peak_force[o],
-             mem.pair_peak_time[o])
+             mem.pair_peak_time[o], math.nan, math.nan, math.nan)
     for q in range(found):
         mem.pair_key[q] = new_keys[q]
         mem.pair_v0[q] = new[q, 0]

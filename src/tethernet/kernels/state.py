@@ -119,6 +119,7 @@ class Memory(NamedTuple):
     slot_face: np.ndarray            # (N S,) int face code at onset
     slot_peak_force: np.ndarray      # N
     slot_peak_time: np.ndarray       # s
+    slot_point: np.ndarray           # (N S, 3) m: the contact point at registration, body frame
     pair_count: np.ndarray           # (1,) int
     pair_key: np.ndarray             # (C,) int64 i * N + j, sorted
     pair_v0: np.ndarray
@@ -139,6 +140,7 @@ class Memory(NamedTuple):
     log_exit_ratio: np.ndarray       # separation speed / v0
     log_peak_force: np.ndarray
     log_peak_time: np.ndarray
+    log_point: np.ndarray            # (L, 3) m, body frame; nan for self-contact
     candidate_count: np.ndarray      # (1,) int: node pairs closer than (1 + skin)(R_i + R_j)
     candidate_i: np.ndarray          # (Cc,) int
     candidate_j: np.ndarray
@@ -249,6 +251,7 @@ def new_memory(node_count: int, slots_per_node: int, pair_capacity: int,
     return Memory(
         slot_active=z(ns, np.int8), slot_v0=z(ns), slot_lambda=z(ns), slot_onset=z(ns),
         slot_face=z(ns, np.int64), slot_peak_force=z(ns), slot_peak_time=z(ns),
+        slot_point=z((ns, 3)),
         pair_count=z(1, np.int64), pair_key=z(pair_capacity, np.int64),
         pair_v0=z(pair_capacity), pair_lambda=z(pair_capacity), pair_onset=z(pair_capacity),
         pair_peak_force=z(pair_capacity), pair_peak_time=z(pair_capacity),
@@ -258,6 +261,7 @@ def new_memory(node_count: int, slots_per_node: int, pair_capacity: int,
         log_onset=z(log_capacity), log_end=z(log_capacity), log_v0=z(log_capacity),
         log_restitution=z(log_capacity), log_exit_ratio=z(log_capacity),
         log_peak_force=z(log_capacity), log_peak_time=z(log_capacity),
+        log_point=z((log_capacity, 3)),
         candidate_count=z(1, np.int64), candidate_i=z(candidate_capacity, np.int64),
         candidate_j=z(candidate_capacity, np.int64), candidate_origin=z((node_count, 3)))
 

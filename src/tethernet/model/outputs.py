@@ -139,6 +139,9 @@ CONTACT_EVENT_FIELDS: dict[str, ContactEventField] = {
     "exit_speed_ratio": ContactEventField("1", "separation speed / v0", "f8"),
     "peak_normal_force": ContactEventField("N", "largest normal force of the contact", "f8"),
     "peak_time_s": ContactEventField("s", "time of peak_normal_force", "f8"),
+    **{f"point_{c}": ContactEventField("m", f"{c} of the contact point in the debris body's "
+                                       "frame at the contact's first accepted step (nan for "
+                                       "self-contact)", "f8") for c in "xyz"},
 }
 
 # the log's columns in one line: the description attribute of /contact_events
