@@ -268,6 +268,11 @@ def test_builtin_campaigns_load():
 CENTER, AXIS, R, H = np.array([0.3, -0.2, -2.0]), np.array([0.0, 0.0, 1.0]), 1.0, 2.0
 
 
+def _cylinder():
+    """The test cylinder's points and volume for :func:`enclosure`."""
+    return cylinder_points(CENTER, AXIS, R, H), math.pi * R * R * H
+
+
 def wrapped_net(shift=(0.0, 0.0, 0.0)) -> np.ndarray:
     """A 6x6 net wrapped around the cylinder (on a sphere of radius 1.6 about its centre), its
     four corner masses closed together under it."""
@@ -282,7 +287,7 @@ def wrapped_net(shift=(0.0, 0.0, 0.0)) -> np.ndarray:
 
 
 def test_a_net_wrapped_around_the_debris_encloses_it():
-    m = enclosure(wrapped_net(), CENTER, AXIS, R, H)
+    m = enclosure(wrapped_net(), CENTER, *_cylinder())
     assert m["enclosed"] and m["capture_index"] == 1.0
     assert m["centre_depth_m"] > 1.4
     assert 2.0 < m["hull_volume_ratio"] < 3.0  # sphere of 1.6 m over a cylinder of 2 pi m^3
@@ -290,18 +295,18 @@ def test_a_net_wrapped_around_the_debris_encloses_it():
 
 
 def test_a_net_that_missed_the_debris_does_not_enclose_it():
-    m = enclosure(wrapped_net(shift=(5.0, 0.0, 0.0)), CENTER, AXIS, R, H)
+    m = enclosure(wrapped_net(shift=(5.0, 0.0, 0.0)), CENTER, *_cylinder())
     assert not m["enclosed"] and m["capture_index"] == 0.0
     assert -5.0 < m["centre_depth_m"] < -3.0  # about 5 - 1.6 m outside
     # a net that covers only the top half of the debris
     top = wrapped_net()
     top[:, 2] = np.maximum(top[:, 2], CENTER[2])
-    half = enclosure(top, CENTER, AXIS, R, H)
+    half = enclosure(top, CENTER, *_cylinder())
     assert 0.4 < half["capture_index"] < 0.6
     # a flat net (no volume) encloses nothing and does not raise
     flat = wrapped_net()
     flat[:, 2] = -0.5
-    m = enclosure(flat, CENTER, AXIS, R, H)
+    m = enclosure(flat, CENTER, *_cylinder())
     assert not m["enclosed"] and m["capture_index"] == 0.0 and m["centre_depth_m"] < 0
 
 

@@ -397,3 +397,58 @@ def test_views_draw_a_turning_mesh(tmp_path):
     assert np.ptp(first.points[:, 2]) == pytest.approx(26.04, abs=1e-4)  # long along Z
     assert np.ptp(last.points[:, 1]) == pytest.approx(26.04, abs=1e-4)   # along Y at the end
     assert animate(r, tmp_path / "run.gif", fps=4, speed=1.0, dpi=30).stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_tumbling_mesh_satellite_keeps_the_laws(tmp_path):
+    """capture-envisat on an 11 x 11 net (2 m mesh) to 3.5 s with dopri5 (error-controlled):
+    the free, tumbling 8 t mesh is hit and spun, no external force so the linear momentum stays
+    to 1e-10, the energy balance closes to 1e-4, and every logged contact point lies on the
+    mesh in its own frame."""
+    from types import SimpleNamespace
+
+    over = {"duration": 3.5, "net.nodes_per_side": 11, "net.mesh_length": 2.0,
+            "net.corner_thread_length": 2.828427, "integrator.method": "dopri5",
+            "output.interval": 0.05}
+    r = tethernet.run("capture-envisat", over, out=tmp_path / "run")
+    assert r.status == "complete"
+    assert r.events["first_contact"] is not None
+    assert r.summary["momentum_drift"] < 1e-10
+    assert r.summary["energy_balance_error"] < 1e-4
+    w0 = r.body_angular_velocity[0, 0]
+    assert np.linalg.norm(r.body_angular_velocity[-1, 0] - w0) > 1e-6  # the net spun it
+    ev = r.contact_events
+    shaped = SimpleNamespace(**shape_arrays(r.scenario.debris, g.CLOSEST_POINT))
+    assert ev["point_x"].size > 10
+    for p in zip(ev["point_x"], ev["point_y"], ev["point_z"]):  # a 1 mm probe sphere at p
+        delta = contact_at(shaped, 0, 0, p, 1e-3, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0])[0]
+        assert abs(delta - 1e-3) < 1e-9
+
+
+def test_interior_points_and_winding_number(tmp_path):
+    """The capture index's points fill each solid: all of a box's 12^3 grid cells, of a
+    sphere's and of its 20 480-triangle mesh the same ones (the winding number: 1 inside, 0
+    outside), about pi/6 of the cube; and a hull round the whole satellite holds all of it."""
+    from tethernet.campaign.metrics import body_points, enclosure
+
+    box = DebrisConfig(type="box", size=[2.0, 1.0, 0.5])
+    assert len(shapes.interior_points(box)) == 12 ** 3
+    sphere = DebrisConfig(type="sphere", radius=1.0)
+    path = _mesh_file(tmp_path, trimesh.creation.icosphere(subdivisions=5, radius=1.0))
+    mesh = DebrisConfig(type="mesh", mesh=path)
+    a, b = shapes.interior_points(sphere), shapes.interior_points(mesh)
+    assert len(a) == len(b) and abs(len(a) / 12 ** 3 - math.pi / 6) < 0.02
+    m = shapes.load_mesh(mesh)
+    np.testing.assert_allclose(shapes.winding_number(np.array([[0.0, 0.0, 0.0],
+                                                               [0.0, 0.0, 1.5]]), m.triangles),
+                               [1.0, 0.0], atol=1e-9)
+    sat = DebrisConfig(type="mesh", mesh="builtin:envisat-like.stl", center=[1.0, 2.0, 3.0],
+                       axis=[1.0, 0.0, 0.0])
+    pts, volume = body_points(sat)
+    assert volume == pytest.approx(167.32, abs=0.01)
+    # the bus (96 % of the volume), its long axis turned onto X; the 0.1 m array falls between
+    # the grid's cell centres, as a volume measure may let it
+    assert np.ptp(pts[:, 0]) > 6.0 and np.ptp(pts[:, 1]) < 4.0 and np.ptp(pts[:, 2]) < 4.0
+    net = np.array([[x, y, z] for x in (-15, 17) for y in (-5, 9) for z in (-5, 11)], float)
+    out = enclosure(net, sat.center, pts, volume)
+    assert out["enclosed"] and out["capture_index"] == 1.0

@@ -1,7 +1,7 @@
 """Capture metrics of one run: did the net close, does it enclose the debris, and how well.
 
-Definitions (target: the first cylinder among the debris, the one the closure event uses, at
-its pose at the end of the run where it moves):
+Definitions (target: the first body among the debris that is not the ground, the one the
+closure event uses, at its pose at the end of the run where it moves):
 
 ``closed``
     The closure event occurred (``results.events["closure"]`` is not None): all four corner
@@ -21,8 +21,10 @@ its pose at the end of the run where it moves):
 ``capture_index``
     The fraction of the debris' volume that lies inside the net's convex hull at the end,
     ``vol(debris & hull) / vol(debris)`` in ``[0, 1]``, estimated exactly the same way in every
-    run on 1024 fixed points of the cylinder, one at the centre of each of 8 x 16 x 8
-    equal-volume cells in ``(r^2, phi, z)``. It is the volume term of the modified capture
+    run on fixed points of the body: for a cylinder 1024, one at the centre of each of
+    8 x 16 x 8 equal-volume cells in ``(r^2, phi, z)``; for a sphere, a box or a mesh the
+    centres of the 12 x 12 x 12 cells of its bounding box that lie inside
+    (``shapes.interior_points``). It is the volume term of the modified capture
     quality index (MCQI) of Endo, Kojima and Trivailo, "New formulation for evaluating status
     of space debris capture using tether-net", Advances in Space Research 70(10), 2976-3002,
     2022, doi:10.1016/j.asr.2022.09.024, which replaced the earlier capture quality index (CQI)
@@ -40,8 +42,9 @@ its pose at the end of the run where it moves):
     loose).
 ``opening_ratio``
     The net's mouth at the end: the largest distance of the four corner masses from the
-    debris axis, over the debris radius (closure is all four below 0.5, re-opening all four
-    above 1). The MCQI's "degree of net opening", in the closure event's own terms.
+    debris axis, over the closure radius (the cylinder's radius; docs/model.md §14.8 for the
+    other shapes; closure is all four below 0.5, re-opening all four above 1). The MCQI's
+    "degree of net opening", in the closure event's own terms.
 
 Caveat: a convex hull does not see concavity. A net still in flight over the debris is a
 bowl whose hull already holds the debris (``enclosed``, a high ``capture_index``) though
@@ -102,9 +105,25 @@ def _hull(points: np.ndarray):
         return ConvexHull(points, qhull_options="QJ")
 
 
-def enclosure(points, center, axis, radius: float, height: float) -> dict[str, Any]:
-    """``enclosed``, ``capture_index``, ``centre_depth_m`` and ``hull_volume_ratio`` of a
-    cylinder (centre, axis, radius, height) in the convex hull of ``points`` ``(n, 3)``."""
+def body_points(d) -> tuple[np.ndarray, float]:
+    """The fixed points of the posed debris ``d`` (world frame) on which ``capture_index`` is
+    counted, and its volume (m^3): the cylinder's :func:`cylinder_points`, the other shapes'
+    ``shapes.interior_points`` turned and moved to the body's pose."""
+    from ..model import shapes
+    from ..model.rigid import orientation_of, rotation_matrix
+
+    if d.type == "cylinder":
+        return (cylinder_points(d.center, d.axis, d.radius, d.height),
+                math.pi * d.radius ** 2 * d.height)
+    turn = rotation_matrix(orientation_of(d.axis, d.x_axis))
+    pts = np.asarray(d.center, float) + shapes.interior_points(d) @ turn.T
+    return pts, shapes.volume_and_area(d)[0]
+
+
+def enclosure(points, center, inside_points, volume: float) -> dict[str, Any]:
+    """``enclosed``, ``capture_index``, ``centre_depth_m`` and ``hull_volume_ratio`` of a body
+    (its ``center``, the points spread through it, :func:`body_points`, and its ``volume``) in
+    the convex hull of ``points`` ``(n, 3)``."""
     pts = np.asarray(points, float)
     nan = {"enclosed": False, "capture_index": math.nan, "centre_depth_m": math.nan,
            "hull_volume_ratio": math.nan}
@@ -117,8 +136,7 @@ def enclosure(points, center, axis, radius: float, height: float) -> dict[str, A
     a, b = hull.equations[:, :3], hull.equations[:, 3]
     c = np.asarray(center, float)
     depth = float(-np.max(a @ c + b))
-    inside = np.max(cylinder_points(c, axis, radius, height) @ a.T + b, axis=1) <= 0.0
-    volume = math.pi * radius ** 2 * height
+    inside = np.max(np.asarray(inside_points, float) @ a.T + b, axis=1) <= 0.0
     return {"enclosed": bool(depth >= 0.0), "capture_index": float(np.mean(inside)),
             "centre_depth_m": depth, "hull_volume_ratio": float(hull.volume / volume)}
 
@@ -131,9 +149,10 @@ def opening_ratio(corner_points, center, axis, radius: float) -> float:
     return float(np.max(r) / radius)
 
 
-def target_cylinder(scenario):
-    """The first cylinder among the debris (the closure event's), or None."""
-    return next((d for d in scenario.debris if d.type == "cylinder"), None)
+def target_body(scenario):
+    """The first body among the debris that is not the ground (the closure event's), or
+    None."""
+    return next((d for d in scenario.debris if d.type != "ground"), None)
 
 
 def _peak(results, name: str, columns: tuple = (), block: int = 256) -> float:
@@ -164,16 +183,19 @@ def run_metrics(results) -> dict[str, Any]:
                            "reopen_s": _none_nan(ev["reopen"])}
     out["closed"] = ev["closure"] is not None
     scenario = results.scenario
-    target = target_cylinder(scenario)
+    target = target_body(scenario)
     last = results.read("node_position", -1)
     from ..results import debris_at, net_nodes
 
     own, corners, chaser = net_nodes(results)
     if target is not None:
+        from ..model.shapes import closure_radius
+
         posed = debris_at(results, -1)[scenario.debris.index(target)]
         center, axis = posed.center, posed.axis
-        out.update(enclosure(last[:own], center, axis, target.radius, target.height))
-        out["opening_ratio"] = opening_ratio(last[corners], center, axis, target.radius)
+        out.update(enclosure(last[:own], center, *body_points(posed)))
+        out["opening_ratio"] = opening_ratio(last[corners], center, axis,
+                                             closure_radius(target))
     else:
         out.update({"enclosed": False, "capture_index": math.nan, "centre_depth_m": math.nan,
                     "hull_volume_ratio": math.nan, "opening_ratio": math.nan})

@@ -68,7 +68,8 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed):
         _, _, _, qw, qx, qy, qz = body_pose(system, d, t, y)
         moving = system.debris_motion[d] != FIXED
         bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y)
-        size = system.debris_size
+        size_x, size_y, size_z = (system.debris_size[d, 0], system.debris_size[d, 1],
+                                  system.debris_size[d, 2])
         reach = system.debris_reach[d]
         root = system.debris_mesh_root[d]
         bfx, bfy, bfz = 0.0, 0.0, 0.0
@@ -84,9 +85,7 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed):
                 k = slot_index(i, s_count, system.debris_slot_offset[d], f)
                 delta, nx, ny, nz, face = body_contact(
                     dtype, system.geometry_mode, f, px, py, pz, radius, cx, cy, cz, ax, ay, az,
-                    qw, qx, qy, qz, size[d, 0], size[d, 1], size[d, 2], root,
-                    system.mesh_triangle, system.mesh_normal, system.mesh_lo, system.mesh_hi,
-                    system.mesh_node)
+                    qw, qx, qy, qz, size_x, size_y, size_z, root, system)
                 work.slot_delta[k] = delta
                 vx, vy, vz = vel[i, 0], vel[i, 1], vel[i, 2]
                 lever = radius - delta

@@ -292,17 +292,11 @@ def debris_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_nod
     return cylinder_closest_point(px, py, pz, radius_node, cx, cy, cz, ax, ay, az, rc, hh)
 
 
-@kernel(inline="always")
-def body_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node, cx, cy, cz,
-                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, tri, normals, lo, hi, nodes):
-    """One contact slot of a node with a body whose centre is ``c``, axis ``a`` and
-    orientation ``q`` (``a = R(q) e_z``), of size ``s`` (``System.debris_size``): the cylinder
-    and the ground as in :func:`debris_contact`, the sphere about ``c``; the box and the mesh
-    (hierarchy ``root``, within ``2 R_i``) with ``p`` taken into the body frame,
-    ``R(q)^T (p - c)``, and the normal back, ``R(q) n``."""
-    if debris_type == CYLINDER or debris_type == GROUND:
-        return debris_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node,
-                              cx, cy, cz, ax, ay, az, sx, sz)
+@kernel
+def shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy, qz, sx, sy, sz,
+                  root, meshes):
+    """One node with a sphere, a box or a mesh (:func:`body_contact`); compiled apart, so that
+    the cylinder's loop does not carry its code."""
     if debris_type == SPHERE:
         return sphere_contact(px, py, pz, radius_node, cx, cy, cz, sx)
     bx, by, bz = rotate_back(qw, qx, qy, qz, px - cx, py - cy, pz - cz)
@@ -310,9 +304,26 @@ def body_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node,
         delta, nx, ny, nz, face = box_contact(bx, by, bz, radius_node, sx, sy, sz)
     else:
         delta, nx, ny, nz, face = mesh_contact(bx, by, bz, radius_node, 2.0 * radius_node, root,
-                                               tri, normals, lo, hi, nodes)
+                                               meshes.mesh_triangle, meshes.mesh_normal,
+                                               meshes.mesh_lo, meshes.mesh_hi, meshes.mesh_node)
     wx, wy, wz = rotate(qw, qx, qy, qz, nx, ny, nz)
     return delta, wx, wy, wz, face
+
+
+@kernel(inline="always")
+def body_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node, cx, cy, cz,
+                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, meshes):
+    """One contact slot of a node with a body whose centre is ``c``, axis ``a`` and
+    orientation ``q`` (``a = R(q) e_z``), of size ``s`` (``System.debris_size``): the cylinder
+    and the ground as in :func:`debris_contact`, the sphere about ``c``; the box and the mesh
+    (hierarchy ``root`` of ``meshes``' ``mesh_*`` arrays: the System, or a
+    :class:`~tethernet.kernels.state.MeshArrays` from Python; within ``2 R_i``) with ``p``
+    taken into the body frame, ``R(q)^T (p - c)``, and the normal back, ``R(q) n``."""
+    if debris_type == CYLINDER or debris_type == GROUND:
+        return debris_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node,
+                              cx, cy, cz, ax, ay, az, sx, sz)
+    return shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy, qz, sx,
+                         sy, sz, root, meshes)
 
 
 @kernel

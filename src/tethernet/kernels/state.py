@@ -111,6 +111,15 @@ class System(NamedTuple):
     closing_length: float            # m: the mouth is closed at this line length
 
 
+class MeshArrays(NamedTuple):
+    """The System's ``mesh_*`` arrays alone, for the contact geometry called from Python."""
+    mesh_triangle: np.ndarray
+    mesh_normal: np.ndarray
+    mesh_lo: np.ndarray
+    mesh_hi: np.ndarray
+    mesh_node: np.ndarray
+
+
 class Memory(NamedTuple):
     slot_active: np.ndarray          # (N S,) int8
     slot_v0: np.ndarray              # (N S,) m/s

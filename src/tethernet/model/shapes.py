@@ -274,6 +274,39 @@ def volume_and_area(d: DebrisConfig) -> tuple[float, float]:
     return m.volume, m.area
 
 
+def winding_number(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """The generalised winding number of a closed outward mesh about each point: the sum of
+    its triangles' solid angles over 4 pi (Van Oosterom and Strackee 1983:
+    ``tan(Omega / 2) = a . (b x c) / (|a||b||c| + (a . b)|c| + (a . c)|b| + (b . c)|a|)``,
+    ``a, b, c`` the vertices from the point); 1 inside, 0 outside."""
+    out = np.zeros(len(points))
+    for start in range(0, len(points), 256):
+        p = points[start: start + 256, None, None, :]
+        a, b, c = (triangles[None, :, k, :] - p[:, :, 0, :] for k in range(3))
+        la, lb, lc = (np.linalg.norm(v, axis=2) for v in (a, b, c))
+        det = np.einsum("ptk,ptk->pt", a, np.cross(b, c))
+        dot = (la * lb * lc + np.einsum("ptk,ptk->pt", a, b) * lc
+               + np.einsum("ptk,ptk->pt", a, c) * lb + np.einsum("ptk,ptk->pt", b, c) * la)
+        out[start: start + 256] = (2.0 * np.arctan2(det, dot)).sum(axis=1) / (4.0 * np.pi)
+    return out
+
+
+def interior_points(d: DebrisConfig, per_axis: int = 12) -> np.ndarray:
+    """Points spread evenly through the solid, in its body frame (the capture metrics'
+    ``capture_index``): the centres of a ``per_axis``-cube grid of cells over the bounding box
+    that lie inside (a sphere, a box, a mesh by its winding number)."""
+    h = half_size(d)
+    g = (np.arange(per_axis) + 0.5) / per_axis * 2.0 - 1.0
+    grid = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3) * h
+    if d.type == "sphere":
+        return grid[np.linalg.norm(grid, axis=1) <= d.radius]
+    if d.type == "box":
+        return grid
+    if d.type != "mesh":
+        raise ValueError(f"no interior points for the {d.type}")
+    return grid[winding_number(grid, load_mesh(d).triangles) > 0.5]
+
+
 def surface(d: DebrisConfig, segments: int = 40) -> tuple[np.ndarray, np.ndarray]:
     """The shape's surface in its body frame for the views: ``(points (P, 3), triangles
     (F, 3))``, outward. The cylinder with ``segments`` around; the sphere an icosphere."""

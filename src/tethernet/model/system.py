@@ -13,7 +13,7 @@ from ..kernels import lines as lines_kernel
 from ..kernels.layout import (BODY_ANGULAR_VELOCITY, BODY_BLOCK, BODY_CENTER, BODY_ORIENTATION,
                               BODY_VELOCITY, ENERGY_COUNT, body_offset, bristle_offset,
                               energy_offset, state_size)
-from ..kernels.state import System, net_parts
+from ..kernels.state import MeshArrays, System, net_parts
 from .materials import Material, effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
 from . import shapes
@@ -401,8 +401,8 @@ def contact_at(shaped, d: int, slot: int, p, radius: float, center=None, orienta
     return geometry.body_contact(
         int(shaped.debris_type[d]), shaped.geometry_mode, slot, *map(float, p), float(radius),
         *map(float, c), *map(float, a), *map(float, q), *map(float, shaped.debris_size[d]),
-        int(shaped.debris_mesh_root[d]), shaped.mesh_triangle, shaped.mesh_normal,
-        shaped.mesh_lo, shaped.mesh_hi, shaped.mesh_node)
+        int(shaped.debris_mesh_root[d]),
+        MeshArrays(*(getattr(shaped, name) for name in MeshArrays._fields)))
 
 
 def _check_initial_overlap(s: Scenario, sys: System, pos: np.ndarray) -> None:
