@@ -148,6 +148,20 @@ def test_closing_input_is_checked():
         assemble(s)
 
 
+@pytest.mark.parametrize("closing, said", [
+    ({"trigger": "closure"}, "closing never started: its trigger (closure) never happened"),
+    ({"trigger": "time", "delay": 5.0}, "closing never started: due at 5 s, after the run's "
+                                        "end (0.2 s)"),
+])
+def test_a_winch_that_never_starts_is_reported(tmp_path, closing, said):
+    """The summary's message names a drawstring whose trigger never came, or came too late."""
+    r = tethernet.run("capture-closing", {"duration": 0.2, **{f"closing.{k}": v
+                                                              for k, v in closing.items()}},
+                      out=tmp_path / "run")
+    assert r.status == "complete" and r.summary["message"] == said
+    assert r.events["closing_started"] is None
+
+
 @pytest.mark.slow
 def test_the_drawstring_closes_the_paper_capture_and_holds_it(tmp_path):
     """``capture-closing``: the paper's capture with the drawstring reeled in from the first

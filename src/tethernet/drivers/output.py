@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..kernels import layout
+from ..kernels.lines import TRIGGERS
 from ..model.rigid import mass_of
 from ..model.system import Model
 from ..results import EVENT_DTYPE, Results, ResultsWriter, energy_total
@@ -185,10 +186,32 @@ def close_run(writer: ResultsWriter, failed: bool, message: str,
     return Results(writer.path)
 
 
+def winches_not_started(model: Model, mem, t_end: float) -> list[str]:
+    """What the summary says of a winch (the drawstring's, the tether's) that never started:
+    its trigger never happened, or its delay ran past the run's end."""
+    s = model.scenario
+    notes = []
+    for name, on, trigger, delay in (
+            ("closing", s.closing.enabled and s.closing.rate != 0.0, s.closing.trigger,
+             s.closing.delay),
+            ("the tether's winch", s.tether.enabled and s.tether.winch_rate != 0.0,
+             s.tether.winch_trigger, s.tether.winch_delay)):
+        if not on:
+            continue
+        fired = 0.0 if trigger == "time" else float(mem.events[TRIGGERS[trigger]])
+        if math.isnan(fired):
+            notes.append(f"{name} never started: its trigger ({trigger}) never happened")
+        elif fired + delay > t_end:
+            notes.append(f"{name} never started: due at {fired + delay:.6g} s, after the "
+                         f"run's end ({t_end:.6g} s)")
+    return notes
+
+
 def final_attrs(model: Model, writer: ResultsWriter, st, mem, wall: float, failed: bool,
                 message: str) -> dict[str, Any]:
     """The summary of a finished (or failed) run, from the samples already written: the
-    counters, the energy balance, the momentum drift, the status and its message."""
+    counters, the energy balance, the momentum drift, the status and its message (which also
+    names a winch that never started)."""
     energy = writer.file["samples"]["energy"][()]
     momentum = writer.file["samples"]["momentum"][()]
     n = model.node_count
@@ -199,7 +222,8 @@ def final_attrs(model: Model, writer: ResultsWriter, st, mem, wall: float, faile
                                               mem.events[layout.EVENT_FIRST_CONTACT])
                                if len(momentum) else None)
     attrs["status"] = "failed" if failed else "complete"
-    attrs["message"] = message
+    notes = winches_not_started(model, mem, attrs["simulated_time_s"])
+    attrs["message"] = "; ".join(([message] if message else []) + notes)
     return attrs
 
 
