@@ -68,6 +68,12 @@ def test_shape_mass_and_inertia_by_hand():
      "at most the sum of the other two"),
     ({"motion": "free", "mass": 1.0, "inertia": [[1, 2, 0], [0, 1, 0], [0, 0, 1]]},
      "symmetric 3 x 3"),
+    ({"motion": "free", "mass": 1.0, "principal_moments": [1.0, 1.0, 3.0]},
+     "principal_moments = \\[1.0, 1.0, 3.0\\] is not allowed: .*at most the sum"),
+    ({"motion": "free", "mass": 1.0, "principal_moments": [1.0, 1.0, 1.0],
+      "principal_axes": [[1, 0, 0], [1, 1, 0], [0, 0, 1]]}, "three orthogonal unit vectors"),
+    ({"motion": "free", "mass": 1.0, "principal_moments": [1.0, 1.0, 1.0],
+      "inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}, "give one of the two"),
     ({"motion": "free", "mass": 1.0, "tumble_rate_deg_s": 5.0}, "go together"),
     ({"motion": "free", "mass": 1.0, "wall_thickness": 1.0}, "a thin wall"),
     ({"motion": "sliding"}, "motion = 'sliding' is not allowed: expected one of"),
@@ -77,6 +83,23 @@ def test_bad_body_is_refused(change, message):
     data["debris"][0].update(change)
     with pytest.raises(ScenarioError, match=message):
         load_scenario(data)
+
+
+def test_principal_moments_about_given_axes():
+    """``principal_moments`` about ``principal_axes`` give ``sum I_k a_k a_k^T``: its
+    eigenvalues the moments, each axis an eigenvector."""
+    c, s_ = math.cos(0.3), math.sin(0.3)
+    axes = [[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]]
+    d = DebrisConfig(motion="free", mass=5.0, principal_moments=[2.0, 3.0, 4.0],
+                     principal_axes=axes)
+    i = inertia_of(d)
+    for moment, axis in zip([2.0, 3.0, 4.0], np.array(axes)):
+        np.testing.assert_allclose(i @ axis, moment * axis, atol=1e-14)
+    plain = DebrisConfig(motion="free", mass=5.0, principal_moments=[2.0, 3.0, 4.0])
+    np.testing.assert_allclose(inertia_of(plain), np.diag([2.0, 3.0, 4.0]))
+    load_scenario({"name": "x", "debris": [{"motion": "free", "mass": 5.0,
+                                            "principal_moments": [2.0, 3.0, 4.0],
+                                            "principal_axes": axes}]})
 
 
 def test_orientation_takes_z_to_the_axis():

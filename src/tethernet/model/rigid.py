@@ -40,12 +40,14 @@ def inertia_of(d: DebrisConfig) -> np.ndarray:
     shape with its mass. Solid cylinder: ``Ixx = Iyy = M (3 R^2 + H^2) / 12``,
     ``Izz = M R^2 / 2``. Closed thin shell (lateral mass ``M_l``, caps ``M_c`` in proportion to
     their areas): ``Izz = M_l R^2 + M_c R^2 / 2``,
-    ``Ixx = Iyy = M_l (R^2 / 2 + H^2 / 12) + M_c (R^2 / 4 + H^2 / 4)``. Sphere: ``2 M R^2 / 5``
+    ``Ixx = Iyy = M_l (R^2 / 2 + H^2 / 12) + M_c (R^2 / 4 + H^2 / 4)`` (or what
+    :func:`given_inertia` gives). Sphere: ``2 M R^2 / 5``
     solid, ``2 M R^2 / 3`` shell. Box of edges ``a, b, c``: solid ``Ixx = M (b^2 + c^2) / 12``
     and so on; a box's or a mesh's shell: :func:`shapes.shell_inertia` of its triangles; a solid
     mesh: trimesh's volume integrals, scaled to ``M``."""
-    if d.inertia is not None:
-        return np.array(d.inertia, dtype=float)
+    given = given_inertia(d)
+    if given is not None:
+        return given
     if d.type != "cylinder":
         return _shape_inertia(d, mass_of(d))
     m, r, h = mass_of(d), d.radius, d.height
@@ -57,6 +59,18 @@ def inertia_of(d: DebrisConfig) -> np.ndarray:
         ixx = ml * (r * r / 2.0 + h * h / 12.0) + mc * (r * r / 4.0 + h * h / 4.0)
         izz = ml * r * r + mc * r * r / 2.0
     return np.diag([ixx, ixx, izz])
+
+
+def given_inertia(d: DebrisConfig) -> np.ndarray | None:
+    """The inertia the scenario gives (kg m^2, body frame), or None: ``inertia``, or
+    ``sum_k I_k a_k a_k^T`` of the ``principal_moments`` ``I_k`` about the
+    ``principal_axes`` ``a_k`` (default the body's axes)."""
+    if d.inertia is not None:
+        return np.array(d.inertia, dtype=float)
+    if d.principal_moments is None:
+        return None
+    axes = np.eye(3) if d.principal_axes is None else np.asarray(d.principal_axes, float)
+    return axes.T @ np.diag(np.asarray(d.principal_moments, float)) @ axes
 
 
 def _shape_inertia(d: DebrisConfig, m: float) -> np.ndarray:

@@ -252,7 +252,8 @@ class DebrisConfig:
     ``motion``: ``"fixed"`` (infinitely massive, at rest), ``"free"`` (a rigid body of
     ``mass`` kg, or ``density`` kg/m^3 times its volume -- a solid cylinder, or with
     ``wall_thickness`` a closed thin-walled shell -- whose inertia about its centre follows from
-    the shape unless ``inertia`` gives it, body frame with z along the axis, kg m^2; it starts
+    the shape unless ``inertia`` gives it, body frame with z along the axis, kg m^2, or
+    ``principal_moments`` about ``principal_axes`` (rows, body-frame directions); it starts
     at ``velocity`` and ``angular_velocity``, world frame, or ``tumble_rate_deg_s`` about
     ``tumble_axis``) or ``"prescribed"`` (kinematic: moving at ``velocity`` and spinning at
     ``angular_velocity`` about its centre forever, whatever the net does). The ground is
@@ -274,6 +275,10 @@ class DebrisConfig:
     density: float | None = field(default=None, metadata=POSITIVE)  # kg/m^3
     wall_thickness: float | None = field(default=None, metadata=POSITIVE)  # m: a thin shell
     inertia: list[list[float]] | None = None  # kg m^2, body frame
+    # or the principal moments (kg m^2) about the principal axes (rows, body-frame directions;
+    # default the body's own axes)
+    principal_moments: list[float] | None = None
+    principal_axes: list[list[float]] | None = None
     velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s
     angular_velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # rad/s
     tumble_rate_deg_s: float | None = None
@@ -726,7 +731,8 @@ def _check_body(k: int, d: DebrisConfig) -> None:
     ignore; a mass and an inertia that a body can have."""
     where = f"debris[{k}]"
     _check_shape(k, d)
-    given = [name for name in ("mass", "density", "wall_thickness", "inertia")
+    given = [name for name in ("mass", "density", "wall_thickness", "inertia",
+                               "principal_moments", "principal_axes")
              if getattr(d, name) is not None]
     if d.type == "ground" and d.motion != "fixed":
         raise ScenarioError(f"{where}.motion = {d.motion!r} is not allowed for the ground: "
@@ -762,18 +768,39 @@ def _check_body(k: int, d: DebrisConfig) -> None:
         raise ScenarioError(f"{where}.wall_thickness = {d.wall_thickness!r} is not allowed: "
                             "expected a thin wall, less than half the body's thinnest "
                             f"dimension ({thinnest:g} m)")
-    if d.inertia is not None:
-        import numpy as np
+    import numpy as np
 
-        i = np.asarray(d.inertia, dtype=float)
+    if d.principal_axes is not None and d.principal_moments is None:
+        raise ScenarioError(f"{where}.principal_axes needs {where}.principal_moments")
+    if d.principal_moments is not None:
+        if d.inertia is not None:
+            raise ScenarioError(f"{where}.principal_moments is not allowed with {where}.inertia:"
+                                " give one of the two")
+        m = np.asarray(d.principal_moments, dtype=float)
+        if m.shape != (3,) or not np.all(np.isfinite(m)):
+            raise ScenarioError(f"{where}.principal_moments = {d.principal_moments!r} is not "
+                                "allowed: expected 3 numbers (kg m^2)")
+        if d.principal_axes is not None:
+            a = np.asarray(d.principal_axes, dtype=float)
+            if a.shape != (3, 3) or not np.all(np.isfinite(a)) or not np.allclose(
+                    a @ a.T, np.eye(3), atol=1e-9):
+                raise ScenarioError(f"{where}.principal_axes = {d.principal_axes!r} is not "
+                                    "allowed: expected three orthogonal unit vectors (rows, "
+                                    "body frame)")
+    name, given_inertia = ("principal_moments", d.principal_moments) \
+        if d.principal_moments is not None else ("inertia", d.inertia)
+    if given_inertia is not None:
+        from .rigid import given_inertia as matrix
+
+        i = matrix(d) if name == "principal_moments" else np.asarray(d.inertia, dtype=float)
         if i.shape != (3, 3) or not np.all(np.isfinite(i)) or not np.allclose(i, i.T):
             raise ScenarioError(f"{where}.inertia = {d.inertia!r} is not allowed: expected a "
                                 "symmetric 3 x 3 matrix (kg m^2, body frame)")
         p = np.linalg.eigvalsh(i)
         if p[0] <= 0.0 or p[2] > p[0] + p[1] * (1.0 + 1e-12):
-            raise ScenarioError(f"{where}.inertia = {d.inertia!r} is not allowed: its principal "
-                                f"moments {p.tolist()} must be positive and each at most the "
-                                "sum of the other two")
+            raise ScenarioError(f"{where}.{name} = {given_inertia!r} is not allowed: its "
+                                f"principal moments {p.tolist()} must be positive and each at "
+                                "most the sum of the other two")
 
 
 def validate(s: Scenario) -> Scenario:
