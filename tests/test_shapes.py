@@ -14,6 +14,7 @@ from tethernet.kernels import geometry as g
 from tethernet.model import shapes
 from tethernet.model.rigid import inertia_of, mass_of, orientation_of, rotation_matrix
 from tethernet.model.scenario import DebrisConfig, ScenarioError, load_scenario
+from tethernet.kernels.state import MeshCache, new_mesh_cache
 from tethernet.model.system import assemble, contact_at, shape_arrays
 from tethernet.runner import run_model
 
@@ -99,22 +100,50 @@ def _brute(tri, p):
 
 def test_hierarchy_finds_the_nearest_triangle(tmp_path):
     """On a 20 480-triangle sphere the hierarchy's walk gives the brute-force nearest
-    distance, for points outside and inside, within and beyond the query's reach."""
+    distance, for points outside and inside, within and beyond the query's reach; the node's
+    query (within 2 R_i) sees the side."""
     path = _mesh_file(tmp_path, trimesh.creation.icosphere(subdivisions=5, radius=1.0))
     m = shapes.load_mesh(DebrisConfig(type="mesh", mesh=path))
     assert len(m.triangles) == 20480
     assert m.nodes[0, 2] == len(m.nodes) and np.all(m.nodes[m.nodes[:, 1] > 0, 1] <= 4)
+    nocache = MeshCache(**new_mesh_cache(1, False))
     for p in RNG.normal(size=(40, 3)):
         p = p / np.linalg.norm(p) * RNG.uniform(0.97, 1.03)
         dist = _brute(m.triangles, p)
-        delta, *_ = g.mesh_contact(*p, R, 0.1, 0, m.triangles, m.normals, m.lo, m.hi, m.nodes)
-        inside = np.linalg.norm(p) < 0.99  # well inside the polyhedron
-        if dist > 0.1:
-            assert delta == -math.inf
-        else:
+        t, dist2 = g.mesh_nearest(*p, 0.1, 0, m.triangles, m.lo, m.hi, m.nodes)[:2]
+        assert (t < 0) == (dist > 0.1)
+        if t >= 0:
+            assert abs(math.sqrt(dist2) - dist) < 1e-12
+        delta = g.mesh_contact(*p, R, 0, m.triangles, m.normals, m.lo, m.hi, m.nodes, nocache,
+                               0)[0]
+        if dist < 2 * R:
             assert abs(delta - (R + dist if delta > R else R - dist)) < 1e-12
-        if inside:
-            assert delta > R
+        else:
+            assert delta == -math.inf
+
+
+def test_a_slots_triangle_list_changes_no_answer(tmp_path):
+    """A node carried along a path near a mesh (in and out of contact, over faces, edges and
+    vertices) gets, from its slot's list of nearby triangles, remade as it moves, the answer of
+    the full walk at every point, bit for bit; a list that would overflow falls back to the
+    walk."""
+    path = _mesh_file(tmp_path, trimesh.creation.icosphere(subdivisions=4, radius=1.0))
+    m = shapes.load_mesh(DebrisConfig(type="mesh", mesh=path))
+    args = (m.triangles, m.normals, m.lo, m.hi, m.nodes)
+    listed = MeshCache(**new_mesh_cache(1, True))
+    small = MeshCache(np.zeros((1, 3)), np.full(1, -1, np.int64), np.zeros((1, 2), np.int64))
+    walk = MeshCache(**new_mesh_cache(1, False))
+    remade = 0
+    origin = None
+    for s_ in np.linspace(0.0, 1.0, 2000):
+        p = np.array([math.cos(3 * s_), math.sin(3 * s_), 0.3 * s_])
+        p = p / np.linalg.norm(p) * (1.0 + R * math.sin(40 * s_))
+        want = g.mesh_contact(*p, R, 0, *args, walk, 0)
+        assert g.mesh_contact(*p, R, 0, *args, listed, 0) == want
+        assert g.mesh_contact(*p, R, 0, *args, small, 0) == want
+        remade += origin is None or not np.array_equal(origin, listed.cache_origin[0])
+        origin = listed.cache_origin[0].copy()
+    assert 10 < remade < 1000 and small.cache_count[0] == -2 and listed.cache_count[0] > 0
 
 
 def test_mesh_of_a_box_is_the_box(tmp_path):

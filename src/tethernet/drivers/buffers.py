@@ -38,7 +38,8 @@ def new_memory_and_work(model: Model, log_capacity: int | None = None):
         log_capacity = model.scenario.output.event_log_capacity
     return (new_memory(n, slots, pair_capacity(n), log_capacity, candidate_capacity(n)),
             new_work(n, model.net.thread_count, slots, pair_capacity(n),
-                     len(model.scenario.debris), len(model.system.line_length)))
+                     len(model.scenario.debris), len(model.system.line_length),
+                     meshes=bool(np.any(model.system.debris_mesh_root >= 0))))
 
 
 def time_step(model: Model) -> float:

@@ -85,7 +85,7 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed):
                 k = slot_index(i, s_count, system.debris_slot_offset[d], f)
                 delta, nx, ny, nz, face = body_contact(
                     dtype, system.geometry_mode, f, px, py, pz, radius, cx, cy, cz, ax, ay, az,
-                    qw, qx, qy, qz, size_x, size_y, size_z, root, system)
+                    qw, qx, qy, qz, size_x, size_y, size_z, root, system, work, k)
                 work.slot_delta[k] = delta
                 vx, vy, vz = vel[i, 0], vel[i, 1], vel[i, 2]
                 lever = radius - delta

@@ -218,18 +218,21 @@ def closest_on_triangle(px, py, pz, tri, t):
     return ax + v * abx + w * acx, ay + v * aby + w * acy, az + v * abz + w * acz, 0
 
 
-@kernel
-def mesh_contact(px, py, pz, radius_node, reach, root, tri, normals, lo, hi, nodes):
-    """Sphere against the closed triangle mesh whose hierarchy begins at node ``root``
-    (model/shapes.py's :class:`Mesh`; the body frame), within ``reach`` of the centre ``p``.
+@kernel(inline="always")
+def _box_gap2(lo, hi, k, px, py, pz):
+    """The squared distance from ``p`` to node ``k``'s box (0 inside)."""
+    gx = max(lo[k, 0] - px, px - hi[k, 0], 0.0)
+    gy = max(lo[k, 1] - py, py - hi[k, 1], 0.0)
+    gz = max(lo[k, 2] - pz, pz - hi[k, 2], 0.0)
+    return gx * gx + gy * gy + gz * gz
 
-    The nearest triangle's closest point ``q`` (walking the hierarchy depth-first, skipping
-    every box farther than the best so far) gives ``|p - q|``; the outward pseudo-normal
-    ``n_f`` of ``q``'s feature says the side: outside (``(p - q) . n_f >= 0``)
-    ``delta = R_i - |p - q|``, ``n = (p - q) / |p - q|``, which turns smoothly round edges and
-    vertices; inside ``delta = R_i + |p - q|``, ``n = (q - p) / |p - q|``. No triangle within
-    ``reach``: ``delta = -inf``.
-    """
+
+@kernel
+def mesh_nearest(px, py, pz, reach, root, tri, lo, hi, nodes):
+    """The nearest triangle to ``p`` within ``reach`` of the mesh whose hierarchy begins at
+    node ``root`` (model/shapes.py's :class:`Mesh`), walking it depth-first and skipping every
+    box farther than the best so far: ``(t, dist^2, qx, qy, qz, feature)``, the first nearest
+    in the walk's order (``t = -1``: none)."""
     best = reach * reach
     best_t = -1
     bqx, bqy, bqz = 0.0, 0.0, 0.0
@@ -237,11 +240,7 @@ def mesh_contact(px, py, pz, radius_node, reach, root, tri, normals, lo, hi, nod
     k = root
     end = nodes[root, 2]
     while k < end:
-        gx = max(lo[k, 0] - px, px - hi[k, 0], 0.0)
-        gy = max(lo[k, 1] - py, py - hi[k, 1], 0.0)
-        gz = max(lo[k, 2] - pz, pz - hi[k, 2], 0.0)
-        gap = gx * gx + gy * gy + gz * gz
-        if gap > best:
+        if _box_gap2(lo, hi, k, px, py, pz) > best:
             k = nodes[k, 2]
             continue
         count = nodes[k, 1]
@@ -259,6 +258,89 @@ def mesh_contact(px, py, pz, radius_node, reach, root, tri, normals, lo, hi, nod
                 bqx, bqy, bqz = qx, qy, qz
                 feature = f
         k = nodes[k, 2]
+    return best_t, best, bqx, bqy, bqz, feature
+
+
+@kernel
+def mesh_gather(px, py, pz, reach, root, tri, lo, hi, nodes, out):
+    """Every triangle within ``reach`` of ``p``, in the walk's order, into ``out``; returns how
+    many, or -2 if more than ``out`` holds."""
+    bound = reach * reach
+    count_out = 0
+    k = root
+    end = nodes[root, 2]
+    while k < end:
+        if _box_gap2(lo, hi, k, px, py, pz) > bound:
+            k = nodes[k, 2]
+            continue
+        count = nodes[k, 1]
+        if count == 0:
+            k += 1
+            continue
+        first = nodes[k, 0]
+        for t in range(first, first + count):
+            qx, qy, qz, _ = closest_on_triangle(px, py, pz, tri, t)
+            wx, wy, wz = px - qx, py - qy, pz - qz
+            if wx * wx + wy * wy + wz * wz <= bound:
+                if count_out == out.shape[0]:
+                    return -2
+                out[count_out] = t
+                count_out += 1
+        k = nodes[k, 2]
+    return count_out
+
+
+@kernel
+def mesh_contact(px, py, pz, radius_node, root, tri, normals, lo, hi, nodes, cache, slot):
+    """Sphere against the closed triangle mesh whose hierarchy begins at node ``root``
+    (model/shapes.py's :class:`Mesh`; the body frame), within ``2 R_i`` of the centre ``p``.
+
+    The nearest triangle's closest point ``q`` gives ``|p - q|``; the outward pseudo-normal
+    ``n_f`` of ``q``'s feature says the side: outside (``(p - q) . n_f >= 0``)
+    ``delta = R_i - |p - q|``, ``n = (p - q) / |p - q|``, which turns smoothly round edges and
+    vertices; inside ``delta = R_i + |p - q|``, ``n = (q - p) / |p - q|``. No triangle within
+    ``2 R_i``: ``delta = -inf``.
+
+    The nearest is sought among the slot's cached triangles (``cache``: Work's ``cache_*``,
+    or a :class:`~tethernet.kernels.state.MeshCache`): every one within ``3 R_i`` of the
+    point where the list was made, in the walk's order, kept while ``p`` stays within
+    ``R_i`` of it (so that every triangle within ``2 R_i`` of ``p`` is in it) and made again
+    when it leaves; the first nearest in that order is the walk's (:func:`mesh_nearest`, which
+    a slot whose list would overflow ``MESH_CACHE`` uses at every query): the same answer, bit
+    for bit, at the cost of a few triangles a query.
+    """
+    reach = 2.0 * radius_node
+    listed = cache.cache_triangle.shape[1] > 0
+    if listed:
+        ox = px - cache.cache_origin[slot, 0]
+        oy = py - cache.cache_origin[slot, 1]
+        oz = pz - cache.cache_origin[slot, 2]
+        if cache.cache_count[slot] == -1 or \
+                ox * ox + oy * oy + oz * oz > radius_node * radius_node:
+            cache.cache_origin[slot, 0] = px
+            cache.cache_origin[slot, 1] = py
+            cache.cache_origin[slot, 2] = pz
+            cache.cache_count[slot] = mesh_gather(px, py, pz, reach + radius_node, root, tri, lo,
+                                                  hi, nodes, cache.cache_triangle[slot])
+        listed = cache.cache_count[slot] >= 0
+    if listed:
+        best = reach * reach
+        best_t = -1
+        bqx, bqy, bqz = 0.0, 0.0, 0.0
+        feature = 0
+        for c in range(cache.cache_count[slot]):
+            t = cache.cache_triangle[slot, c]
+            qx, qy, qz, f = closest_on_triangle(px, py, pz, tri, t)
+            wx, wy, wz = px - qx, py - qy, pz - qz
+            dist2 = wx * wx + wy * wy + wz * wz
+            if dist2 < best:
+                best = dist2
+                best_t = t
+                bqx, bqy, bqz = qx, qy, qz
+                feature = f
+    else:
+        best_t, best, bqx, bqy, bqz, feature = mesh_nearest(px, py, pz, reach, root, tri, lo, hi,
+                                                            nodes)
     if best_t < 0:
         return -math.inf, 0.0, 0.0, 0.0, FACE_MESH
     face = FACE_MESH if feature == 0 else (FACE_MESH_EDGE if feature < 4 else FACE_MESH_VERTEX)
@@ -294,7 +376,7 @@ def debris_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_nod
 
 @kernel
 def shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy, qz, sx, sy, sz,
-                  root, meshes):
+                  root, meshes, cache, slot):
     """One node with a sphere, a box or a mesh (:func:`body_contact`); compiled apart, so that
     the cylinder's loop does not carry its code."""
     if debris_type == SPHERE:
@@ -303,27 +385,29 @@ def shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy, 
     if debris_type == BOX:
         delta, nx, ny, nz, face = box_contact(bx, by, bz, radius_node, sx, sy, sz)
     else:
-        delta, nx, ny, nz, face = mesh_contact(bx, by, bz, radius_node, 2.0 * radius_node, root,
+        delta, nx, ny, nz, face = mesh_contact(bx, by, bz, radius_node, root,
                                                meshes.mesh_triangle, meshes.mesh_normal,
-                                               meshes.mesh_lo, meshes.mesh_hi, meshes.mesh_node)
+                                               meshes.mesh_lo, meshes.mesh_hi, meshes.mesh_node,
+                                               cache, slot)
     wx, wy, wz = rotate(qw, qx, qy, qz, nx, ny, nz)
     return delta, wx, wy, wz, face
 
 
 @kernel(inline="always")
 def body_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node, cx, cy, cz,
-                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, meshes):
+                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, meshes, cache, slot):
     """One contact slot of a node with a body whose centre is ``c``, axis ``a`` and
     orientation ``q`` (``a = R(q) e_z``), of size ``s`` (``System.debris_size``): the cylinder
     and the ground as in :func:`debris_contact`, the sphere about ``c``; the box and the mesh
     (hierarchy ``root`` of ``meshes``' ``mesh_*`` arrays: the System, or a
-    :class:`~tethernet.kernels.state.MeshArrays` from Python; within ``2 R_i``) with ``p``
-    taken into the body frame, ``R(q)^T (p - c)``, and the normal back, ``R(q) n``."""
+    :class:`~tethernet.kernels.state.MeshArrays` from Python; within ``2 R_i``; slot ``slot``'s
+    list of nearby triangles in ``cache``, :func:`mesh_contact`) with ``p`` taken into the body
+    frame, ``R(q)^T (p - c)``, and the normal back, ``R(q) n``."""
     if debris_type == CYLINDER or debris_type == GROUND:
         return debris_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node,
                               cx, cy, cz, ax, ay, az, sx, sz)
     return shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy, qz, sx,
-                         sy, sz, root, meshes)
+                         sy, sz, root, meshes, cache, slot)
 
 
 @kernel

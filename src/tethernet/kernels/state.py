@@ -188,6 +188,10 @@ class Work(NamedTuple):
     body_force: np.ndarray           # (D, 3) N: the contacts' force on each debris body
     body_torque: np.ndarray          # (D, 3) N m: their torque about the body's centre
     line_state: np.ndarray           # (Lc, 3) each line's length, natural length (m), tension (N)
+    # each node-mesh slot's nearby triangles (geometry.mesh_contact); (N S, 0) without a mesh
+    cache_origin: np.ndarray         # (N S, 3) m, body frame: where the slot's list was made
+    cache_count: np.ndarray          # (N S,) int: triangles in it; -1 none, -2 too many
+    cache_triangle: np.ndarray       # (N S, MESH_CACHE) int, in the hierarchy's walk order
 
 
 
@@ -275,8 +279,25 @@ def new_memory(node_count: int, slots_per_node: int, pair_capacity: int,
         candidate_j=z(candidate_capacity, np.int64), candidate_origin=z((node_count, 3)))
 
 
+# triangles a node-mesh slot keeps from its last walk of the mesh's hierarchy
+MESH_CACHE = 48
+
+
+class MeshCache(NamedTuple):
+    """Work's ``cache_*`` arrays alone, for the contact geometry called from Python."""
+    cache_origin: np.ndarray
+    cache_count: np.ndarray
+    cache_triangle: np.ndarray
+
+
+def new_mesh_cache(slots: int, meshes: bool) -> dict[str, np.ndarray]:
+    """Empty ``cache_*`` arrays for ``slots`` contact slots (no room without a mesh)."""
+    return {"cache_origin": np.zeros((slots, 3)), "cache_count": np.full(slots, -1, np.int64),
+            "cache_triangle": np.zeros((slots, MESH_CACHE if meshes else 0), np.int64)}
+
+
 def new_work(node_count: int, thread_count: int, slots_per_node: int, pair_capacity: int,
-             debris_count: int, line_count: int = 0) -> Work:
+             debris_count: int, line_count: int = 0, meshes: bool = False) -> Work:
     from .broadphase import table_size
 
     n, ns, c = node_count, node_count * slots_per_node, pair_capacity
@@ -291,4 +312,5 @@ def new_work(node_count: int, thread_count: int, slots_per_node: int, pair_capac
         pair_fn=z(c), scalars=z(8), ints=z(8, np.int64), merge_key=z(c, np.int64),
         merge_order=z(c, np.int64), merge_new_key=z(c, np.int64), merge_seen=z(c, np.bool_),
         merge_float=z((c, 6)), part_power=z(NET_PARTS), body_force=z((debris_count, 3)),
-        body_torque=z((debris_count, 3)), line_state=z((line_count, 3)))
+        body_torque=z((debris_count, 3)), line_state=z((line_count, 3)),
+        **new_mesh_cache(ns, meshes))

@@ -13,7 +13,7 @@ from ..kernels import lines as lines_kernel
 from ..kernels.layout import (BODY_ANGULAR_VELOCITY, BODY_BLOCK, BODY_CENTER, BODY_ORIENTATION,
                               BODY_VELOCITY, ENERGY_COUNT, body_offset, bristle_offset,
                               energy_offset, state_size)
-from ..kernels.state import MeshArrays, System, net_parts
+from ..kernels.state import MeshArrays, MeshCache, System, net_parts, new_mesh_cache
 from .materials import Material, effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
 from . import shapes
@@ -402,7 +402,8 @@ def contact_at(shaped, d: int, slot: int, p, radius: float, center=None, orienta
         int(shaped.debris_type[d]), shaped.geometry_mode, slot, *map(float, p), float(radius),
         *map(float, c), *map(float, a), *map(float, q), *map(float, shaped.debris_size[d]),
         int(shaped.debris_mesh_root[d]),
-        MeshArrays(*(getattr(shaped, name) for name in MeshArrays._fields)))
+        MeshArrays(*(getattr(shaped, name) for name in MeshArrays._fields)),
+        MeshCache(**new_mesh_cache(1, False)), 0)
 
 
 def _check_initial_overlap(s: Scenario, sys: System, pos: np.ndarray) -> None:

@@ -153,7 +153,7 @@ def _onset_penetration(theta, t, y, k, h, system, work):
         system.debris_type[d], system.geometry_mode, f, _dense(y, k, h, theta, 3 * i),
         _dense(y, k, h, theta, 3 * i + 1), _dense(y, k, h, theta, 3 * i + 2),
         system.node_radius[i], cx, cy, cz, ax, ay, az, qw, qx, qy, qz, size[d, 0], size[d, 1],
-        size[d, 2], system.debris_mesh_root[d], system)
+        size[d, 2], system.debris_mesh_root[d], system, work, slot)
     return delta
 
 
