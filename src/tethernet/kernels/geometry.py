@@ -227,6 +227,32 @@ def _box_gap2(lo, hi, k, px, py, pz):
     return gx * gx + gy * gy + gz * gz
 
 
+@kernel(inline="always")
+def _walk_step(lo, hi, nodes, k, px, py, pz, bound):
+    """One step of the depth-first walk from hierarchy node ``k``: ``(the node to visit next,
+    first and count of the triangles to try now)``; a box farther than ``sqrt(bound)`` is
+    skipped with its subtree, an inner node goes on to its first child, a leaf to the node
+    after it."""
+    if _box_gap2(lo, hi, k, px, py, pz) > bound:
+        return nodes[k, 2], 0, 0
+    count = nodes[k, 1]
+    if count == 0:
+        return k + 1, 0, 0
+    return nodes[k, 2], nodes[k, 0], count
+
+
+@kernel(inline="always")
+def _nearer(px, py, pz, tri, t, best, best_t, bqx, bqy, bqz, feature):
+    """The nearest so far, ``(dist^2, t, qx, qy, qz, feature)``, after trying triangle ``t``:
+    it takes the place only if strictly nearer."""
+    qx, qy, qz, f = closest_on_triangle(px, py, pz, tri, t)
+    wx, wy, wz = px - qx, py - qy, pz - qz
+    dist2 = wx * wx + wy * wy + wz * wz
+    if dist2 < best:
+        return dist2, t, qx, qy, qz, f
+    return best, best_t, bqx, bqy, bqz, feature
+
+
 @kernel
 def mesh_nearest(px, py, pz, reach, root, tri, lo, hi, nodes):
     """The nearest triangle to ``p`` within ``reach`` of the mesh whose hierarchy begins at
@@ -240,24 +266,10 @@ def mesh_nearest(px, py, pz, reach, root, tri, lo, hi, nodes):
     k = root
     end = nodes[root, 2]
     while k < end:
-        if _box_gap2(lo, hi, k, px, py, pz) > best:
-            k = nodes[k, 2]
-            continue
-        count = nodes[k, 1]
-        if count == 0:
-            k += 1
-            continue
-        first = nodes[k, 0]
+        k, first, count = _walk_step(lo, hi, nodes, k, px, py, pz, best)
         for t in range(first, first + count):
-            qx, qy, qz, f = closest_on_triangle(px, py, pz, tri, t)
-            wx, wy, wz = px - qx, py - qy, pz - qz
-            dist2 = wx * wx + wy * wy + wz * wz
-            if dist2 < best:
-                best = dist2
-                best_t = t
-                bqx, bqy, bqz = qx, qy, qz
-                feature = f
-        k = nodes[k, 2]
+            best, best_t, bqx, bqy, bqz, feature = _nearer(px, py, pz, tri, t, best, best_t,
+                                                           bqx, bqy, bqz, feature)
     return best_t, best, bqx, bqy, bqz, feature
 
 
@@ -270,14 +282,7 @@ def mesh_gather(px, py, pz, reach, root, tri, lo, hi, nodes, out):
     k = root
     end = nodes[root, 2]
     while k < end:
-        if _box_gap2(lo, hi, k, px, py, pz) > bound:
-            k = nodes[k, 2]
-            continue
-        count = nodes[k, 1]
-        if count == 0:
-            k += 1
-            continue
-        first = nodes[k, 0]
+        k, first, count = _walk_step(lo, hi, nodes, k, px, py, pz, bound)
         for t in range(first, first + count):
             qx, qy, qz, _ = closest_on_triangle(px, py, pz, tri, t)
             wx, wy, wz = px - qx, py - qy, pz - qz
@@ -286,7 +291,6 @@ def mesh_gather(px, py, pz, reach, root, tri, lo, hi, nodes, out):
                     return -2
                 out[count_out] = t
                 count_out += 1
-        k = nodes[k, 2]
     return count_out
 
 
@@ -329,15 +333,9 @@ def mesh_contact(px, py, pz, radius_node, root, tri, normals, lo, hi, nodes, cac
         bqx, bqy, bqz = 0.0, 0.0, 0.0
         feature = 0
         for c in range(cache.cache_count[slot]):
-            t = cache.cache_triangle[slot, c]
-            qx, qy, qz, f = closest_on_triangle(px, py, pz, tri, t)
-            wx, wy, wz = px - qx, py - qy, pz - qz
-            dist2 = wx * wx + wy * wy + wz * wz
-            if dist2 < best:
-                best = dist2
-                best_t = t
-                bqx, bqy, bqz = qx, qy, qz
-                feature = f
+            best, best_t, bqx, bqy, bqz, feature = _nearer(
+                px, py, pz, tri, cache.cache_triangle[slot, c], best, best_t, bqx, bqy, bqz,
+                feature)
     else:
         best_t, best, bqx, bqy, bqz, feature = mesh_nearest(px, py, pz, reach, root, tri, lo, hi,
                                                             nodes)
