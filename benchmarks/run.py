@@ -56,7 +56,7 @@ CASES: dict[str, tuple[str, dict, bool]] = {
     **{f"capture-{m}": ("capture", {"contact.normal": m}, False) for m in CAPTURE_MODELS},
     "capture-free": ("capture-free", {}, False),
     "capture-tumbling": ("capture-tumbling", {}, False),
-    # a 21 x 21 net at a free, tumbling mesh satellite, dopri5-rkc: about 6 minutes
+    # a 21 x 21 net at a free, tumbling mesh satellite, dopri5-rkc: about 9 minutes
     "capture-envisat": ("capture-envisat", {}, False),
 }
 
