@@ -70,10 +70,9 @@ def mesh_path(d: DebrisConfig) -> Path:
 
 
 def _load_trimesh(path: Path, scale: float):
+    """The triangle mesh in the file ``path`` (which :func:`load_mesh` has found), scaled."""
     import trimesh
 
-    if not path.is_file():
-        raise ScenarioError(f"{str(path)!r}: no such file")
     try:
         tm = trimesh.load(path, force="mesh", process=True)
     except Exception as exc:  # trimesh raises many kinds for a file it cannot read
