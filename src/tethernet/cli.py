@@ -79,9 +79,9 @@ def _compile_reporter(method: str, quiet: bool):
     marker = compiled_marker(method)
     said = []
     if not quiet and (marker is None or not marker.exists()):
-        print(f"compiling the {method} kernels once, one to two minutes on 2 cores; later "
-              f"runs load them from the cache ({CACHE.path or CACHE.hint})", file=sys.stderr,
-              flush=True)
+        print(f"compiling the {method} kernels once, about a minute on 2 cores, less on more; "
+              f"later runs load them from the cache ({CACHE.path or CACHE.hint})",
+              file=sys.stderr, flush=True)
         said.append(True)
     tty = sys.stderr.isatty()
 

@@ -22,6 +22,7 @@ from ..kernels.steppers import drive as steppers
 from ..model.scenario import load_scenario
 from ..model.system import Model, assemble
 from ..results import Results, ResultsWriter
+from .compile_plan import available_workers, compile_planned, usable_plan
 from .buffers import (grow_log, model_switches, new_memory_and_work, new_samples, new_stepper,
                       new_writer, sample_rows, switches)
 from .output import (RunInterrupted, close_run, failure_message, final_attrs, flush_samples,
@@ -60,7 +61,10 @@ def compile_kernels(method: str = "dopri5", parallel: bool = False,
                     "height": 2.0}],
         "integrator": {"method": method},
         "output": {"interval": 1e-3}})
-    with _compile_progress(variant_name(method, parallel), progress):
+    variant = variant_name(method, parallel)
+    if marker is not None and not marker.exists():
+        _compile_on_cores(variant, progress)
+    with _compile_progress(variant, progress):
         if drive(assemble(tiny), None, None, key)[-1]:
             raise KeyboardInterrupt  # a signal while compiling: it stops the run to come
     _compiled[key] = time.perf_counter() - t0
@@ -68,6 +72,28 @@ def compile_kernels(method: str = "dopri5", parallel: bool = False,
         with contextlib.suppress(OSError):
             marker.touch()
     return _compiled[key]
+
+
+def _compile_on_cores(variant: str, progress: Callable[[str], None] | None) -> None:
+    """Compile ``variant``'s kernels in worker processes by its plan (compile_plan.py), where
+    the cache can be written, there is a plan for these versions and more than one core; any
+    failure leaves the kernels to the serial pass that follows."""
+    workers = available_workers()
+    plan = usable_plan(variant) if workers and CACHE.path is not None else None
+    if plan is None:
+        return
+    if progress is not None:
+        progress(f"compiling the {variant} kernels once, in {workers} processes "
+                 f"(cache: {CACHE.path})")
+    try:
+        with _terminate_as_interrupt():
+            failed = compile_planned(plan, workers, str(Path(CACHE.path).parent), progress)
+    except OSError as exc:
+        log.warning("compiling in %d processes failed (%s); compiling here", workers, exc)
+        return
+    if failed:
+        log.info("the %s plan is older than the kernels (%d signatures failed, the first: "
+                 "%s); the serial pass compiles them", variant, len(failed), failed[0])
 
 
 def compile_for(scenarios) -> float:
@@ -113,6 +139,24 @@ def _compile_progress(variant: str, progress: Callable[[str], None] | None):
     if done:
         progress(f"compiled {len(done)} kernels in {time.perf_counter() - t0:.1f} s")
 
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt while the block runs (as SIGINT does), so that the
+    block's cleanup runs (the compile's workers stopped) and the run stops as on Ctrl-C."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    kept = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, kept)
 
 
 @contextlib.contextmanager

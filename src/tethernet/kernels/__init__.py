@@ -33,16 +33,18 @@ KERNELS_DIR = Path(__file__).resolve().parent
 KEPT_FOLDERS = 3
 
 
-def source_fingerprint(folder: Path = KERNELS_DIR) -> str:
+def source_fingerprint(folder: Path = KERNELS_DIR, versions: bool = True) -> str:
     """SHA-256 (hex) of the kernels' sources (every ``*.py`` under ``folder``, by relative
-    path) and of the numba, numpy and Python versions that compile them."""
+    path) and, unless ``versions`` is False, of the numba, numpy and Python versions that
+    compile them."""
     h = hashlib.sha256()
     for path in sorted(folder.rglob("*.py")):
         h.update(path.relative_to(folder).as_posix().encode())
         h.update(path.read_bytes())
-    # the versions from the packages' metadata: locating the cache imports no numba, so that
-    # the command line can say at once whether it will compile
-    h.update(f"numba {version('numba')} numpy {version('numpy')} {sys.version}".encode())
+    if versions:
+        # the versions from the packages' metadata: locating the cache imports no numba, so
+        # that the command line can say at once whether it will compile
+        h.update(f"numba {version('numba')} numpy {version('numpy')} {sys.version}".encode())
     return h.hexdigest()
 
 

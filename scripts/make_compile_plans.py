@@ -1,0 +1,45 @@
+"""Record the plans of a cold compile on several cores (src/tethernet/drivers/plans/*.json,
+drivers/compile_plan.py): each method's kernels compiled serially into an empty cache, in a
+process of its own, with every kernel's signatures and callees. Run it after editing the
+kernels (tests/test_compile.py says when a plan is older than them):
+
+    python scripts/make_compile_plans.py              # every method, serial and parallel
+    python scripts/make_compile_plans.py dopri5 semi-implicit-parallel
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+
+METHODS = ("dopri5", "dopri5-rkc", "semi-implicit")
+VARIANTS = METHODS + tuple(f"{m}-parallel" for m in METHODS)
+
+RECORD = """
+from tethernet.drivers.compile_plan import recording, write_plan
+from tethernet.drivers.compiled import compile_kernels
+with recording() as tasks:
+    seconds = compile_kernels({method!r}, {parallel!r})
+path = write_plan({variant!r}, tasks)
+print(f"{variant}: {{len(tasks)}} kernels, {{seconds:.1f}} s serial -> {{path}}")
+"""
+
+
+def main() -> None:
+    variants = sys.argv[1:] or VARIANTS
+    for variant in variants:
+        if variant not in VARIANTS:
+            raise SystemExit(f"unknown variant {variant!r}: one of {', '.join(VARIANTS)}")
+        method = variant.removesuffix("-parallel")
+        parallel = variant != method
+        with tempfile.TemporaryDirectory(prefix="tethernet-plan-") as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache, "TETHERNET_CACHE_DIR": "",
+                   "TETHERNET_COMPILE_WORKERS": "1"}
+            code = RECORD.format(method=method, parallel=parallel, variant=variant)
+            subprocess.run([sys.executable, "-c", code], env=env, check=True)
+
+
+if __name__ == "__main__":
+    main()
