@@ -157,3 +157,22 @@ def test_command_line_parser_loads_no_numba_nor_plotting():
     modules = modules_after("from tethernet.cli import build_parser\nbuild_parser()")
     assert not loaded(modules, ("numba", "h5py", "matplotlib", "dask", "distributed",
                                 "tethernet.kernels", "tethernet.plots"))
+    # registering the campaign commands imports none of the campaigns' executors or designs
+    assert not loaded(modules, ("scipy", "xarray", "tethernet.campaign.execute",
+                                "tethernet.campaign.design"))
+
+
+def test_a_run_without_figures_loads_no_plotting_even_into_a_used_folder(tmp_path):
+    """``tethernet run ... --no-figures`` draws nothing and imports no matplotlib, also when
+    ``--force`` replaces a finished run's files (whose figure names it needs)."""
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "results.h5").write_bytes(b"")
+    (out / "snapshots.png").write_bytes(b"")
+    modules = modules_after(
+        "from tethernet.cli import main\n"
+        f"main(['run', 'deployment', '--set', 'duration=0.01', '--no-figures', '-q', '--force', "
+        f"'--out', {str(out)!r}])")
+    assert not loaded(modules, ("matplotlib", "tethernet.plots", "tethernet.views.movie",
+                                "tethernet.views.viewer", "tethernet.views.export"))
+    assert not (out / "snapshots.png").exists()

@@ -19,6 +19,11 @@ from pathlib import Path
 
 #: the animation ``tethernet run`` writes beside the results of a run with debris
 ANIMATION = "capture.gif"
+#: the standard figures ``tethernet run`` writes (``plots.standard_figures``): a run without
+#: debris (deployment) gets the paper's Fig. 5, 6, 7, one with debris Fig. 8, 13 and the
+#: energy balance
+DEPLOYMENT_FIGURES = ("snapshots", "symmetric-groups", "thread-force")
+CAPTURE_FIGURES = ("snapshots", "contact-count", "energy")
 
 
 class RunFolderError(RuntimeError):
@@ -28,10 +33,6 @@ class RunFolderError(RuntimeError):
 
 def _previous_run_files(folder: Path) -> list[Path]:
     """What ``tethernet run`` leaves in ``folder``: the results, figures and animation."""
-    if not any(path.name != ".lock" for path in folder.iterdir()):
-        return []  # a fresh folder (and no matplotlib import for nothing)
-    from .plots import CAPTURE_FIGURES, DEPLOYMENT_FIGURES
-
     names = ["results.h5", ANIMATION, *(f"{n}.png" for n in {*DEPLOYMENT_FIGURES,
                                                               *CAPTURE_FIGURES})]
     return [folder / name for name in names if (folder / name).is_file()]

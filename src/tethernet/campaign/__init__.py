@@ -84,9 +84,17 @@ the table: :mod:`tethernet.campaign.table`; running and resuming:
 :mod:`tethernet.campaign.execute`.
 """
 
-from .execute import run_campaign
-from .metrics import enclosure
-from .spec import Campaign, CampaignError, builtin_campaigns, load_campaign
+import importlib
 
-__all__ = ["Campaign", "CampaignError", "builtin_campaigns", "enclosure", "load_campaign",
-           "run_campaign"]
+# the names below, each from its module on first use: the command line registers the campaign
+# commands (campaign/cli.py) without importing the executors and designs (scipy, xarray)
+_EXPORTS = {"Campaign": "spec", "CampaignError": "spec", "builtin_campaigns": "spec",
+            "load_campaign": "spec", "enclosure": "metrics", "run_campaign": "execute"}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
+from ..rundir import CAPTURE_FIGURES, DEPLOYMENT_FIGURES
 from .capture import contact_count, contact_forces, friction, impact_zoom
 from .deployment import symmetric_groups, thread_force
 from .energy import energy
@@ -35,8 +36,6 @@ FIGURES = {
 }
 
 #: what :func:`standard_figures` writes for a run without debris and with debris
-DEPLOYMENT_FIGURES = ("snapshots", "symmetric-groups", "thread-force")
-CAPTURE_FIGURES = ("snapshots", "contact-count", "energy")
 
 
 def make_figure(name: str, results, out, nodes=None, **kw) -> Path:
