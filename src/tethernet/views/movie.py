@@ -12,7 +12,6 @@ run whole. The figure is built without pyplot (Agg canvas), so no display is nee
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
@@ -187,7 +186,9 @@ class NetAnimation:
 
 class GifWriter(AbstractMovieWriter):
     """Animated GIF through Pillow alone. Each frame is reduced to a 256-colour palette as it
-    is grabbed (a quarter of the memory of matplotlib's PillowWriter, which keeps RGBA)."""
+    is grabbed (a quarter of the memory of matplotlib's PillowWriter, which keeps RGBA), from
+    the figure's Agg canvas at the figure's own resolution (no PNG written and read back per
+    frame; ``savefig_kwargs`` are not taken)."""
 
     def setup(self, fig, outfile, dpi=None):
         super().setup(fig, outfile, dpi=dpi)
@@ -196,10 +197,11 @@ class GifWriter(AbstractMovieWriter):
     def grab_frame(self, **savefig_kwargs):
         from PIL import Image
 
-        buf = io.BytesIO()
-        self.fig.savefig(buf, format="png", dpi=self.dpi, **savefig_kwargs)
-        buf.seek(0)
-        img = Image.open(buf).convert("RGB")
+        if savefig_kwargs:
+            raise TypeError(f"GifWriter.grab_frame takes no savefig options, got "
+                            f"{sorted(savefig_kwargs)}")
+        self.fig.canvas.draw()
+        img = Image.fromarray(np.asarray(self.fig.canvas.buffer_rgba())[..., :3])
         self._frames.append(img.quantize(colors=255, method=Image.Quantize.MEDIANCUT))
 
     def finish(self):
