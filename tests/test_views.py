@@ -167,6 +167,27 @@ def test_first_frame_shows_the_initial_state(run):
     assert img0.shape == img2.shape and np.count_nonzero(np.any(img0 != img2, axis=-1)) > 1000
 
 
+@pytest.mark.parametrize("moving", [False, True])
+def test_a_frame_drawn_over_the_saved_background_is_a_full_draw(run, tmp_path, moving):
+    """``render`` draws only the net, the debris and the caption over the pixels it saved at
+    the first frame, in the order of the 3-D axes' own draw: every pixel as a full draw of the
+    figure, at every frame, for a fixed and for a moving (tumbling) body, in two views."""
+    if moving:
+        run = tethernet.run("capture-tumbling", overrides={"duration": 1.95,
+                                                           "output.interval": 0.05},
+                            out=tmp_path / "tumbling")
+    rows = np.linspace(0, len(run.time) - 1, 4).astype(int)
+    for view in ("iso", "side"):
+        blitted, full = (NetAnimation(run, rows, view=view, dpi=40) for _ in range(2))
+        assert blitted.moving == moving
+        for i in range(len(rows)):
+            blitted.draw(i)
+            full.draw(i)
+            full.fig.canvas.draw()
+            np.testing.assert_array_equal(blitted.render(),
+                                          np.asarray(full.fig.canvas.buffer_rgba()))
+
+
 def test_frame_reader_reads_blocks_of_rows(run, monkeypatch):
     calls = []
     read = run.read

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.animation import AbstractMovieWriter, FFMpegWriter
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import Collection
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
@@ -123,6 +124,7 @@ class NetAnimation:
             x += 0.32
         self.fig, self.ax = fig, ax
         self.frame = None
+        self._background = None  # the static pixels (render), saved at the first frame
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -148,6 +150,8 @@ class NetAnimation:
                 artist.remove()
             self.debris_artists = draw_debris(self.ax, debris_at(self.results, row),
                                               *self.debris_view)
+            for artist in self.debris_artists:
+                artist.set_animated(self._background is not None)
         t = float(self.time[row])
         self.clock.set_text(f"t = {t:7.3f} s   {len(touch):4d} nodes on the debris")
         for key, label, t_ev, reached in event_states(self.results, t):
@@ -178,10 +182,47 @@ class NetAnimation:
                 "caption": self.clock.get_text(),
                 "events": [t.get_text() for t in self.event_texts.values()]}
 
+    def _moving_artists(self) -> list:
+        return [self.threads, self.net_nodes, self.corners, self.touching, *self.debris_artists,
+                self.clock, *self.event_texts.values()]
+
     def render(self) -> np.ndarray:
-        """The current frame as an RGBA array (height, width, 4)."""
-        self.fig.canvas.draw()
-        return np.asarray(self.fig.canvas.buffer_rgba()).copy()
+        """The current frame as an RGBA array (height, width, 4), the pixels of a full draw.
+
+        The first call draws the figure without the artists that change (the net, the debris,
+        the caption: ``set_animated``, which a draw leaves out) and keeps those pixels; every
+        call then puts them back and draws the changing artists over them, in the order a
+        full draw of the 3-D axes gives them (the view is fixed): the collections sorted by
+        their projected depth, far to near, as ``Axes3D.draw`` does, then all by z-order.
+        The axes, their ticks and labels, the colour bar and the title are drawn once."""
+        canvas = self.fig.canvas
+        if self._background is None:
+            for artist in self._moving_artists():
+                artist.set_animated(True)
+            canvas.draw()
+            self._background = canvas.copy_from_bbox(self.fig.bbox)
+        else:
+            canvas.restore_region(self._background)
+        ax = self.ax
+        ax.M = ax.get_proj()
+        ax.invM = np.linalg.inv(ax.M)
+        depth_sorted = [a for a in ax.get_children()
+                        if (a in ax.collections or a in ax.patches) and a.get_visible()]
+        collection_z = patch_z = max(axis.get_zorder()
+                                     for axis in (ax.xaxis, ax.yaxis, ax.zaxis)) + 1
+        for artist in sorted(depth_sorted, key=lambda a: a.do_3d_projection(), reverse=True):
+            if isinstance(artist, Collection):
+                artist.zorder, collection_z = collection_z, collection_z + 1
+            else:
+                artist.zorder, patch_z = patch_z, patch_z + 1
+        moving = set(self._moving_artists())
+        for artist in sorted((a for a in ax.get_children() if a in moving),
+                             key=lambda a: a.get_zorder()):
+            ax.draw_artist(artist)
+        for artist in sorted((a for a in self.fig.texts if a in moving),
+                             key=lambda a: a.get_zorder()):
+            self.fig.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba()).copy()
 
 
 class GifWriter(AbstractMovieWriter):
@@ -195,13 +236,17 @@ class GifWriter(AbstractMovieWriter):
         self._frames = []
 
     def grab_frame(self, **savefig_kwargs):
-        from PIL import Image
-
         if savefig_kwargs:
             raise TypeError(f"GifWriter.grab_frame takes no savefig options, got "
                             f"{sorted(savefig_kwargs)}")
         self.fig.canvas.draw()
-        img = Image.fromarray(np.asarray(self.fig.canvas.buffer_rgba())[..., :3])
+        self.add_frame(np.asarray(self.fig.canvas.buffer_rgba()))
+
+    def add_frame(self, rgba: np.ndarray) -> None:
+        """Append a frame given as an RGBA array (``NetAnimation.render``)."""
+        from PIL import Image
+
+        img = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
         self._frames.append(img.quantize(colors=255, method=Image.Quantize.MEDIANCUT))
 
     def finish(self):
@@ -268,7 +313,10 @@ def animate(results, out, fps: float = 20.0, speed: float | None = None, view: s
     with writer.saving(anim.fig, str(path), dpi=anim.dpi):
         for i in range(len(anim)):
             anim.draw(i)
-            writer.grab_frame()
+            if isinstance(writer, GifWriter):  # drawn over the static pixels (render)
+                writer.add_frame(anim.render())
+            else:
+                writer.grab_frame()
             if progress is not None:
                 progress(i + 1, len(anim))
     return path
