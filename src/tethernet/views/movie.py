@@ -15,7 +15,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.animation import AbstractMovieWriter, FFMpegWriter
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import Collection
 from matplotlib.colors import Normalize
@@ -225,22 +224,13 @@ class NetAnimation:
         return np.asarray(canvas.buffer_rgba()).copy()
 
 
-class GifWriter(AbstractMovieWriter):
+class GifWriter:
     """Animated GIF through Pillow alone. Each frame is reduced to a 256-colour palette as it
-    is grabbed (a quarter of the memory of matplotlib's PillowWriter, which keeps RGBA), from
-    the figure's Agg canvas at the figure's own resolution (no PNG written and read back per
-    frame; ``savefig_kwargs`` are not taken)."""
+    is added (a quarter of the memory of matplotlib's PillowWriter, which keeps RGBA)."""
 
-    def setup(self, fig, outfile, dpi=None):
-        super().setup(fig, outfile, dpi=dpi)
+    def __init__(self, path: Path, fps: float):
+        self.path, self.fps = path, fps
         self._frames = []
-
-    def grab_frame(self, **savefig_kwargs):
-        if savefig_kwargs:
-            raise TypeError(f"GifWriter.grab_frame takes no savefig options, got "
-                            f"{sorted(savefig_kwargs)}")
-        self.fig.canvas.draw()
-        self.add_frame(np.asarray(self.fig.canvas.buffer_rgba()))
 
     def add_frame(self, rgba: np.ndarray) -> None:
         """Append a frame given as an RGBA array (``NetAnimation.render``)."""
@@ -249,30 +239,44 @@ class GifWriter(AbstractMovieWriter):
         img = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
         self._frames.append(img.quantize(colors=255, method=Image.Quantize.MEDIANCUT))
 
-    def finish(self):
-        first, *rest = self._frames
-        first.save(self.outfile, save_all=True, append_images=rest,
-                   duration=int(round(1000 / self.fps)), loop=0, optimize=False)
+    def close(self) -> None:
+        if self._frames:
+            first, *rest = self._frames
+            first.save(self.path, save_all=True, append_images=rest,
+                       duration=int(round(1000 / self.fps)), loop=0, optimize=False)
         self._frames = []
 
 
-def movie_writer(path: Path, fps: float):
-    """The writer for ``path``'s suffix: ``.mp4`` (bundled ffmpeg) or ``.gif`` (Pillow)."""
+class Mp4Writer:
+    """H.264 MP4 (yuv420p, constant quality 23: plays everywhere) by the ffmpeg that the
+    ``imageio-ffmpeg`` wheel bundles, fed the frames' RGBA pixels."""
+
+    def __init__(self, path: Path, fps: float, size: tuple[int, int]):
+        import imageio_ffmpeg
+
+        self._frames = imageio_ffmpeg.write_frames(
+            str(path), size, pix_fmt_in="rgba", pix_fmt_out="yuv420p", fps=fps,
+            codec="libx264", quality=None, macro_block_size=2, output_params=["-crf", "23"])
+        self._frames.send(None)  # starts ffmpeg
+
+    def add_frame(self, rgba: np.ndarray) -> None:
+        self._frames.send(np.ascontiguousarray(rgba).tobytes())
+
+    def close(self) -> None:
+        self._frames.close()
+
+
+def _check_movie_file(path: Path) -> None:
+    """``.gif``, or ``.mp4`` with imageio-ffmpeg installed: else a ValueError that says so."""
     suffix = path.suffix.lower()
-    if suffix == ".gif":
-        return GifWriter(fps=fps)
     if suffix == ".mp4":
         try:
-            import imageio_ffmpeg
+            import imageio_ffmpeg  # noqa: F401
         except ImportError:
             raise ValueError("MP4 needs the imageio-ffmpeg package (pip install "
                              "'tethernet[views]'); or write a .gif") from None
-        import matplotlib
-
-        matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
-        return FFMpegWriter(fps=fps, codec="libx264", bitrate=-1,
-                            extra_args=["-pix_fmt", "yuv420p", "-crf", "23"])
-    raise ValueError(f"the movie file must end in .mp4 or .gif, got {path.name!r}")
+    elif suffix != ".gif":
+        raise ValueError(f"the movie file must end in .mp4 or .gif, got {path.name!r}")
 
 
 def animate(results, out, fps: float = 20.0, speed: float | None = None, view: str = "iso",
@@ -304,19 +308,21 @@ def animate(results, out, fps: float = 20.0, speed: float | None = None, view: s
         ``out``.
     """
     path = Path(out)
-    writer = movie_writer(path, fps)
+    _check_movie_file(path)
+    gif = path.suffix.lower() == ".gif"
     if dpi is None:
-        dpi = 80.0 if path.suffix.lower() == ".gif" else 100.0
+        dpi = 80.0 if gif else 100.0
     rows, _ = pick_rows(sample_times(results), fps, speed, max_frames)
     anim = NetAnimation(results, rows, view=view, dpi=dpi)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with writer.saving(anim.fig, str(path), dpi=anim.dpi):
+    writer = (GifWriter(path, fps) if gif
+              else Mp4Writer(path, fps, anim.fig.canvas.get_width_height()))
+    try:
         for i in range(len(anim)):
             anim.draw(i)
-            if isinstance(writer, GifWriter):  # drawn over the static pixels (render)
-                writer.add_frame(anim.render())
-            else:
-                writer.grab_frame()
+            writer.add_frame(anim.render())  # drawn over the static pixels
             if progress is not None:
                 progress(i + 1, len(anim))
+    finally:
+        writer.close()
     return path
