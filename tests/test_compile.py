@@ -93,6 +93,38 @@ def test_editing_a_callee_in_another_file_recompiles(tmp_path):
     assert len(list(cache.glob("kernels-*"))) == 2
 
 
+def _files(folder: Path) -> dict:
+    """Every file under ``folder`` and its modification time, but Python's own bytecode (which
+    Python writes only where it may: never into a read-only site-packages)."""
+    return {p: p.stat().st_mtime_ns for p in folder.rglob("*")
+            if p.is_file() and p.suffix != ".pyc"}
+
+
+@pytest.mark.slow
+def test_a_read_only_install_caches_in_the_user_folder_and_writes_nothing_into_it(tmp_path):
+    """A non-editable install in a read-only site-packages: a copy of the package made read-only
+    (root may write anyway, so what is checked is that nothing is written) compiles into the
+    cache folder outside it, a second process loads from there, and no file of the package
+    changes or appears (numba's own cache would write ``__pycache__/*.nbi`` beside each
+    kernel's source)."""
+    site = tmp_path / "site-packages"
+    shutil.copytree(SRC / "tethernet", site / "tethernet",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    for path in site.rglob("*"):
+        path.chmod(0o555 if path.is_dir() else 0o444)
+    before = _files(site)
+    cache = tmp_path / "cache"
+    try:
+        first, folder = _compilations(cache, site)
+        second, again = _compilations(cache, site)
+        assert first >= 2 and second == 0 and again == folder
+        assert Path(folder).parent == cache and any(Path(folder).glob("*.nbi"))
+        assert _files(site) == before
+    finally:
+        for path in site.rglob("*"):
+            path.chmod(0o755 if path.is_dir() else 0o644)
+
+
 def test_no_writable_cache_still_runs(tmp_path):
     """Where no cache folder can be made, the kernels compile in the process, and the reason
     and what to set are stated (``CACHE.hint``); ``--version`` does not touch numba at all."""
