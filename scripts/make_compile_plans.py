@@ -3,7 +3,7 @@ drivers/compile_plan.py): each method's kernels compiled serially into an empty 
 process of its own, with every kernel's signatures and callees. Run it after editing the
 kernels (tests/test_compile.py says when a plan is older than them):
 
-    python scripts/make_compile_plans.py              # every method, serial and parallel
+    python scripts/make_compile_plans.py              # every variant (12, about 30 min)
     python scripts/make_compile_plans.py dopri5 semi-implicit-parallel
 """
 
@@ -15,13 +15,15 @@ import sys
 import tempfile
 
 METHODS = ("dopri5", "dopri5-rkc", "semi-implicit")
-VARIANTS = METHODS + tuple(f"{m}-parallel" for m in METHODS)
+# every method, serial and on all cores, without and with the debris shapes' contact
+VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-shapes") for p in ("", "-parallel")
+                 for m in METHODS)
 
 RECORD = """
 from tethernet.drivers.compile_plan import recording, write_plan
 from tethernet.drivers.compiled import compile_kernels
 with recording() as tasks:
-    seconds = compile_kernels({method!r}, {parallel!r})
+    seconds = compile_kernels({method!r}, {parallel!r}, shaped={shaped!r})
 path = write_plan({variant!r}, tasks)
 print(f"{variant}: {{len(tasks)}} kernels, {{seconds:.1f}} s serial -> {{path}}")
 """
@@ -32,12 +34,14 @@ def main() -> None:
     for variant in variants:
         if variant not in VARIANTS:
             raise SystemExit(f"unknown variant {variant!r}: one of {', '.join(VARIANTS)}")
-        method = variant.removesuffix("-parallel")
-        parallel = variant != method
+        shaped = variant.endswith("-shapes")
+        method = variant.removesuffix("-shapes").removesuffix("-parallel")
+        parallel = "-parallel" in variant
         with tempfile.TemporaryDirectory(prefix="tethernet-plan-") as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache, "TETHERNET_CACHE_DIR": "",
                    "TETHERNET_COMPILE_WORKERS": "1"}
-            code = RECORD.format(method=method, parallel=parallel, variant=variant)
+            code = RECORD.format(method=method, parallel=parallel, shaped=shaped,
+                                 variant=variant)
             subprocess.run([sys.executable, "-c", code], env=env, check=True)
 
 

@@ -147,9 +147,10 @@ def test_no_writable_cache_still_runs(tmp_path):
 @pytest.mark.slow
 def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     """A first run with an empty cache says at once that it compiles, and compiles dopri5's
-    kernels only: no semi-implicit stepper, damping sub-flow or parallel loop reaches the
-    cache (the method's switches are None, and numba prunes those branches before typing). A
-    second process then compiles nothing (counted by numba's compile events)."""
+    kernels only: no semi-implicit stepper, damping sub-flow, parallel loop or contact of the
+    other debris shapes reaches the cache (the run's switches are None, and numba prunes those
+    branches before typing). A second process then compiles nothing (counted by numba's
+    compile events)."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "TETHERNET_CACHE_DIR": ""}
     p = subprocess.run([sys.executable, "-m", "tethernet", "run", "deployment",
                         "--no-figures", "--set", "duration=0.05", "--out",
@@ -160,8 +161,8 @@ def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     (folder,) = (tmp_path / "cache").glob("kernels-*")
     cached = {f.name.split("-")[0] for f in folder.glob("*.nbi")}
     assert {"drive.advance", "rhs.rhs"} <= cached
-    unused = {name for name in cached if name.startswith(("verlet.", "rkc."))
-              or "parallel" in name}
+    unused = {name for name in cached if name.startswith(("verlet.", "rkc.", "geometry.mesh"))
+              or "parallel" in name or name == "geometry.shape_contact"}
     assert not unused
     code = ("from numba.core import event\n"
             "from tethernet.drivers.compiled import compile_kernels\n"
@@ -268,13 +269,13 @@ def test_kernels_that_take_the_model_tuples_are_entries_or_internal():
     assert entries == {"advance", "evaluate", "sample"}
     assert {"rhs", "update_memory", "integrate_to", "record_sample"} <= internal
     with pytest.raises(TypeError, match="compiled code only"):
-        rhs(0.0, np.zeros(3), np.zeros(3), None, None, None, None, None, None)
+        rhs(0.0, np.zeros(3), np.zeros(3), None, None, None, None, None, None, None)
     model = assemble(tethernet.load_scenario("capture"))
     mem, work = new_memory_and_work(model)
     y = model.y0.copy()
     with pytest.raises(TypeError, match=r"mem must be a reference.*reference\(mem\)"):
         drive.evaluate(0.0, y, np.zeros_like(y), reference(model.system), mem,
-                       reference(work), None, None)
+                       reference(work), None, None, None)
 
 
 class _Scalars(NamedTuple):

@@ -20,8 +20,8 @@ from tethernet.drivers.compile_plan import (PLANS_DIR, WORKERS_VARIABLE, availab
                                             usable_plan, write_plan)
 from tethernet.kernels import source_fingerprint
 
-VARIANTS = ("dopri5", "dopri5-rkc", "semi-implicit", "dopri5-parallel", "dopri5-rkc-parallel",
-            "semi-implicit-parallel")
+VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-shapes") for p in ("", "-parallel")
+                 for m in ("dopri5", "dopri5-rkc", "semi-implicit"))
 
 
 @pytest.mark.parametrize("method", VARIANTS)

@@ -42,13 +42,14 @@ def test_sample_energy_columns_are_the_catalogue():
 
 
 @pytest.mark.parametrize("method, expected", [
-    ("dopri5", (None, None, None)),
-    ("dopri5-rkc", (None, True, None)),
-    ("semi-implicit", (True, True, None)),
+    ("dopri5", (None, None, None, None)),
+    ("dopri5-rkc", (None, True, None, None)),
+    ("semi-implicit", (True, True, None, None)),
 ])
 def test_method_codes_map_to_their_switches(method, expected):
     assert drive.switches(drive.METHODS[method], False) == expected
     assert drive.switches(drive.METHODS[method], True)[2] is True
+    assert drive.switches(drive.METHODS[method], False, True) == (*expected[:3], True)
 
 
 def test_unknown_method_code_is_refused():
@@ -94,7 +95,7 @@ def _pressed_on_the_cylinder(height: float, depth: float):
     y[3 * i: 3 * i + 3] = c + np.array([rc + system.node_radius[i] - depth, 0.0, height])
     mem, work = new_memory_and_work(model)
     assert drive.evaluate(0.0, y, np.zeros_like(y), *map(reference, (system, mem, work)), None,
-                          None)
+                          None, None)
     return model, i, work
 
 
@@ -129,7 +130,7 @@ def test_body_force_balances_the_contacts(capture_short_bristle_run):
         y = model.y0.copy()
         y[: 3 * n] = positions[row].ravel()
         y[3 * n: 6 * n] = velocities[row].ravel()
-        assert drive.evaluate(float(times[row]), y, np.zeros_like(y), *refs, None, None)
+        assert drive.evaluate(float(times[row]), y, np.zeros_like(y), *refs, None, None, None)
         touching = work.slot_delta > 0.0
         if not touching.any():
             continue

@@ -70,16 +70,17 @@ def _print_summary(summary: dict, stream=sys.stdout) -> None:
     print("\n".join(lines), file=stream)
 
 
-def _compile_reporter(method: str, quiet: bool):
+def _compile_reporter(variant: str, quiet: bool):
     """A ``compile_progress`` callback that prints to stderr: at once, where the cache does
-    not hold the kernels of ``method`` yet (before numba is imported), then the kernels as
-    they compile (on one line on a terminal) and the total."""
+    not hold the kernels of ``variant`` (a method, ``drivers.compile_plan.variant_name``) yet
+    (before numba is imported), then the kernels as they compile (on one line on a terminal)
+    and the total."""
     from .kernels import CACHE, compiled_marker
 
-    marker = compiled_marker(method)
+    marker = compiled_marker(variant)
     said = []
     if not quiet and (marker is None or not marker.exists()):
-        print(f"compiling the {method} kernels once, about a minute on 2 cores, less on more; "
+        print(f"compiling the {variant} kernels once, about a minute on 2 cores, less on more; "
               f"later runs load them from the cache ({CACHE.path or CACHE.hint})",
               file=sys.stderr, flush=True)
         said.append(True)
@@ -109,7 +110,11 @@ def cmd_run(args) -> int:
     overrides = dict(parse_override(item) for item in args.set)
     scenario = load_scenario(args.scenario, overrides)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
-    compiling = _compile_reporter(scenario.integrator.method, args.quiet)
+    from .drivers.compile_plan import variant_name
+
+    shaped = any(d.type not in ("cylinder", "ground") for d in scenario.debris)
+    compiling = _compile_reporter(variant_name(scenario.integrator.method, shaped=shaped),
+                                  args.quiet)
     update, close = _progress_bar(scenario.duration, sys.stderr.isatty() and not args.quiet)
     try:
         try:
@@ -142,11 +147,16 @@ def cmd_compile(args) -> int:
     from .kernels import CACHE
     from .drivers.compiled import compile_kernels
 
+    from .drivers.compile_plan import variant_name
+
     methods = ["dopri5", "dopri5-rkc", "semi-implicit"] if "all" in args.method else args.method
     for method in methods:
         for parallel in ((False, True) if args.parallel else (False,)):
-            seconds = compile_kernels(method, parallel, _compile_reporter(method, False))
-            print(f"{method}{' parallel' if parallel else ''}: ready ({seconds:.1f} s)")
+            for shaped in ((False, True) if args.shapes else (False,)):
+                variant = variant_name(method, parallel, shaped)
+                seconds = compile_kernels(method, parallel, _compile_reporter(variant, False),
+                                          shaped)
+                print(f"{variant}: ready ({seconds:.1f} s)")
     print(f"cache: {CACHE.path or CACHE.hint}")
     return 0
 
@@ -261,6 +271,8 @@ def build_parser() -> argparse.ArgumentParser:
                    choices=["dopri5", "dopri5-rkc", "semi-implicit", "all"])
     k.add_argument("--parallel", action="store_true",
                    help="also the variants on all cores (integrator.parallel)")
+    k.add_argument("--shapes", action="store_true",
+                   help="also the variants for debris spheres, boxes and meshes")
     k.set_defaults(func=cmd_compile)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")

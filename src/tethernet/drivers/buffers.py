@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..kernels import layout
+from ..kernels.geometry import CYLINDER, GROUND
 from ..kernels.refs import reference
 from ..kernels.state import new_damping, new_memory, new_work
 from ..kernels.steppers import drive
@@ -79,22 +80,28 @@ def new_stepper(model: Model) -> Stepper:
                    damp=damp)
 
 
-def switches(method: str, parallel: bool) -> tuple:
-    """The compiled stepper's compile-time switches ``(fixed, split, parallel)`` of a method
-    (``kernels.steppers.drive.switches``). For ``parallel`` it starts numba's thread pool,
-    which numba starts when it compiles a parallel loop but not when it loads one from the
-    cache (the loop then crashed)."""
+def switches(method: str, parallel: bool, shaped: bool = False) -> tuple:
+    """The compiled stepper's compile-time switches ``(fixed, split, parallel, shaped)`` of a
+    method (``kernels.steppers.drive.switches``). For ``parallel`` it starts numba's thread
+    pool, which numba starts when it compiles a parallel loop but not when it loads one from
+    the cache (the loop then crashed)."""
     if parallel:
         import numba
 
         numba.get_num_threads()
-    return drive.switches(drive.METHODS[method], parallel)
+    return drive.switches(drive.METHODS[method], parallel, shaped)
+
+
+def has_shapes(model: Model) -> bool:
+    """Whether the run has a sphere, a box or a mesh among its debris (the ``shaped`` switch:
+    only such runs compile those shapes' contact)."""
+    return bool(np.any(~np.isin(model.system.debris_type, (CYLINDER, GROUND))))
 
 
 def model_switches(model: Model) -> tuple:
     method = model.scenario.integrator.method
     return switches("dopri5" if method == "scipy" else method,
-                    bool(model.system.parallel_threads))
+                    bool(model.system.parallel_threads), has_shapes(model))
 
 
 def new_samples(model: Model, rows: int) -> Samples:
@@ -146,9 +153,9 @@ def evaluate_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
     """``f(t, y)`` with empty contact memory (for tests and the scipy reference)."""
     mem, work = new_memory_and_work(model, 16)
     dydt = np.zeros_like(y)
-    _, split, parallel = model_switches(model)
+    _, split, parallel, shaped = model_switches(model)
     if not drive.evaluate(t, y, dydt, reference(model.system), reference(mem), reference(work),
-                          split, parallel):
+                          split, parallel, shaped):
         raise IntegrationError(f"more than {len(mem.candidate_i)} self-contact candidate pairs")
     return dydt
 

@@ -22,9 +22,9 @@ from ..kernels.steppers import drive as steppers
 from ..model.scenario import load_scenario
 from ..model.system import Model, assemble
 from ..results import Results, ResultsWriter
-from .compile_plan import available_workers, compile_planned, usable_plan
-from .buffers import (grow_log, model_switches, new_memory_and_work, new_samples, new_stepper,
-                      new_writer, sample_rows, switches)
+from .compile_plan import available_workers, compile_planned, usable_plan, variant_name
+from .buffers import (grow_log, has_shapes, model_switches, new_memory_and_work, new_samples,
+                      new_stepper, new_writer, sample_rows, switches)
 from .output import (RunInterrupted, close_run, failure_message, final_attrs, flush_samples,
                      marked_failed_if_interrupted, open_contacts)
 
@@ -40,18 +40,21 @@ _compiled: dict[tuple, float] = {}
 
 
 def compile_kernels(method: str = "dopri5", parallel: bool = False,
-                    progress: Callable[[str], None] | None = None) -> float:
+                    progress: Callable[[str], None] | None = None,
+                    shaped: bool = False) -> float:
     """Compile (or load from the kernels' cache, ``kernels.CACHE``) the stepper of ``method``
-    (serial, or on all cores) by running a tiny capture with it once.
+    (serial, or on all cores; with the contact of spheres, boxes and meshes where ``shaped``)
+    by running a tiny capture with it once.
 
     Returns the seconds spent; later calls for the same variant return 0. ``progress`` is
     called with a line of text when compiling starts (not when the cache has every kernel) and
     as each kernel is compiled.
     """
-    key = switches(method, parallel)
+    key = switches(method, parallel, shaped)
     if key in _compiled:
         return 0.0
-    marker = compiled_marker(variant_name(method, parallel))
+    variant = variant_name(method, parallel, shaped)
+    marker = compiled_marker(variant)
     t0 = time.perf_counter()
     tiny = load_scenario({
         "name": "warm-up", "duration": 2e-3,
@@ -61,7 +64,6 @@ def compile_kernels(method: str = "dopri5", parallel: bool = False,
                     "height": 2.0}],
         "integrator": {"method": method},
         "output": {"interval": 1e-3}})
-    variant = variant_name(method, parallel)
     if marker is not None and not marker.exists():
         _compile_on_cores(variant, progress)
     with _compile_progress(variant, progress):
@@ -101,15 +103,13 @@ def compile_for(scenarios) -> float:
     ``scenarios`` use (a campaign's parent fills the cache before its workers start)."""
     seen: dict[tuple, float] = {}
     for s in scenarios:
-        key = (s.integrator.method, s.integrator.parallel, s.net.nodes_per_side)
+        shaped = any(d.type not in ("cylinder", "ground") for d in s.debris)
+        key = (s.integrator.method, s.integrator.parallel, s.net.nodes_per_side, shaped)
         if key not in seen and s.integrator.method != "scipy":
             parallel = bool(s.integrator.parallel and assemble(s).system.parallel_threads)
-            seen[key] = compile_kernels(s.integrator.method, parallel)
+            seen[key] = compile_kernels(s.integrator.method, parallel, shaped=shaped)
     return sum(seen.values())
 
-
-def variant_name(method: str, parallel: bool) -> str:
-    return f"{method}{'-parallel' if parallel else ''}"
 
 
 @contextlib.contextmanager
@@ -187,7 +187,7 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
     then the progress is reported, the samples are written if ``FLUSH_INTERVAL_S`` has passed
     since they last were, and a SIGINT or SIGTERM stops the run. Returns ``(status, st, mem,
     y, wall, signum)``, ``signum`` the signal that stopped it, or 0."""
-    fixed, split, parallel = switch if switch is not None else model_switches(model)
+    fixed, split, parallel, shaped = switch if switch is not None else model_switches(model)
     mem, work = new_memory_and_work(model)
     st = new_stepper(model)
     smp = new_samples(model, sample_rows(model))
@@ -207,7 +207,7 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
             t_call = time.perf_counter()
             status = steppers.advance(begin, model.stop_time, model.stop_is_sample, stop_index,
                                       y, system_ref, mem_ref, work_ref, st_ref, smp_ref, fixed,
-                                      split, parallel)
+                                      split, parallel, shaped)
             begin = False
             now = time.perf_counter()
             if status == layout.PAUSED:
@@ -241,7 +241,7 @@ def run_compiled(model: Model, path: Path, progress: Callable[[float], None] | N
     ``runner.run``)."""
     compile_s = compile_kernels(model.scenario.integrator.method,
                                 bool(model.system.parallel_threads),
-                                compile_progress)
+                                compile_progress, has_shapes(model))
     writer = new_writer(model, path)
     writer.set_attrs(compile_time_s=compile_s)
     with marked_failed_if_interrupted(writer):

@@ -3,7 +3,7 @@ the force terms, each its own kernel -- the threads (threads.py), gravity, the o
 Clohessy-Wiltshire accelerations (orbit.py) and the applied forces (:func:`external_forces`),
 node-debris contact and self-contact (contact.py).
 
-``rhs(t, y, dydt, system, mem, work, fixed, split, parallel)`` is a pure function of
+``rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped)`` is a pure function of
 ``(t, y, mem)``: it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes
 ``mem``.
 """
@@ -61,13 +61,14 @@ def external_forces(t, pos, vel, system, force):
 
 
 @kernel
-def rhs(t, y, dydt, system, mem, work, fixed, split, parallel):
+def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
     """``dy/dt`` of the net: ``m_i a_i = sum of thread, external and contact forces``; the
     method's compile-time switches (``kernels/__init__.py``, steppers/drive.py) leave out the
     friction forces where ``fixed`` is not None (the fixed-step stepper applies them as
     impulses, steppers/verlet.py) and the threads' damping where ``split`` is not None (it is
     then a sub-flow of the stepper, steppers/rkc.py), and put the thread forces on all cores
-    where ``parallel`` is not None."""
+    where ``parallel`` is not None; ``shaped`` not None compiles the contact of spheres, boxes
+    and meshes (``contact.debris_forces``)."""
     n = system.node_count
     pos = y[: velocity_offset(n)].reshape((n, 3))
     vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
@@ -95,7 +96,7 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel):
     p_contact = 0.0
     if system.debris_type.shape[0] > 0:
         p_debris, p_driven = debris_forces(t, pos, vel, y, dydt, bristle_offset(n), system, mem,
-                                           work, fixed)
+                                           work, fixed, shaped)
         p_contact += p_debris
         if system.body_count > 0:
             p_ext += free_body_rates(y, dydt, system, work.body_force, work.body_torque)

@@ -399,17 +399,16 @@ def contact_at(shaped, d: int, slot: int, p, radius: float, center=None, orienta
     q = shaped.debris_orientation[d] if orientation is None else np.asarray(orientation, float)
     a = shaped.debris_axis[d] if orientation is None else rotation_matrix(q)[:, 2]
     kind = int(shaped.debris_type[d])
+    size = shaped.debris_size[d]
+    # body_contact's two branches, called apart, so that a run without the other shapes does
+    # not compile their code for Python as well (its initial overlap check)
     if kind in (geometry.CYLINDER, geometry.GROUND):
-        # body_contact's own first branch: called apart, so that a run without the other
-        # shapes does not compile their code for Python as well (its initial overlap check)
-        size = shaped.debris_size[d]
         return geometry.debris_contact(kind, shaped.geometry_mode, slot, *map(float, p),
                                        float(radius), *map(float, c), *map(float, a),
                                        float(size[0]), float(size[2]))
-    return geometry.body_contact(
-        int(shaped.debris_type[d]), shaped.geometry_mode, slot, *map(float, p), float(radius),
-        *map(float, c), *map(float, a), *map(float, q), *map(float, shaped.debris_size[d]),
-        int(shaped.debris_mesh_root[d]),
+    return geometry.shape_contact(
+        kind, *map(float, p), float(radius), *map(float, c), *map(float, q),
+        *map(float, size), int(shaped.debris_mesh_root[d]),
         MeshArrays(*(getattr(shaped, name) for name in MeshArrays._fields)),
         MeshCache(**new_mesh_cache(1, False)), 0)
 

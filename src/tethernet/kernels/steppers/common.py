@@ -113,7 +113,7 @@ def log_full(system, mem):
 
 
 @kernel
-def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel):
+def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel, shaped):
     """After the step ``t -> t_new`` to ``y`` (``work`` holding the rates' evaluation there):
     bring the contact memory up to date (``memory.update_memory``), evaluate the rates
     ``dydt`` again where that changed ``y``, and count the threads' snaps. Returns a status
@@ -122,7 +122,7 @@ def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, para
     if status != OK:
         return status
     if refresh:
-        rhs(t_new, y, dydt, system, mem, work, fixed, split, parallel)
+        rhs(t_new, y, dydt, system, mem, work, fixed, split, parallel, shaped)
         st.counters[RHS_EVALUATIONS] += 1
     st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
     return OK
@@ -156,12 +156,12 @@ def tangent_basis(nx, ny, nz, face, ax, ay, az):
 
 
 @kernel
-def record_sample(t, y, system, mem, work, st, smp, split, parallel):
+def record_sample(t, y, system, mem, work, st, smp, split, parallel, shaped):
     """Write the state and diagnostics at ``t`` into the next row of ``smp``."""
     row = smp.count[0]
     n = system.node_count
     s_count = system.slots_per_node
-    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel)  # friction included
+    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel, shaped)  # friction included
     st.counters[SAMPLE_EVALUATIONS] += 1
     pos = y[: velocity_offset(n)].reshape((n, 3))
     vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))

@@ -18,6 +18,10 @@ dopri5-rkc       None     True     dopri5.integrate_to, rkc.py's damping around 
 semi-implicit    True     True     verlet.integrate_fixed, rkc.py's damping after steps
 ===============  =======  =======  ==================================================
 
+A fourth switch, ``shaped``, is True only in runs with a sphere, a box or a mesh among the
+debris: only they compile those shapes' contact (``geometry.shape_contact``, the mesh's tree
+walk), which is about a fifth of a method's code.
+
 These are the kernels' entries, the only ones that Python calls and that take the model's state
 tuples (every other such kernel has no Python wrapper, ``kernels.kernel``): :func:`advance`
 for the compiled steppers, :func:`evaluate` and :func:`sample` for the scipy reference, the
@@ -41,9 +45,10 @@ SEMI_IMPLICIT = 2
 METHODS = {"dopri5": DOPRI5, "dopri5-rkc": DOPRI5_RKC, "semi-implicit": SEMI_IMPLICIT}
 
 
-def switches(method: int, parallel: bool) -> tuple:
-    """The compile-time switches ``(fixed, split, parallel)`` of the method code ``method``
-    (:data:`METHODS`; module docstring): each True, or None where the method does not use it."""
+def switches(method: int, parallel: bool, shaped: bool = False) -> tuple:
+    """The compile-time switches ``(fixed, split, parallel, shaped)`` of the method code
+    ``method`` (:data:`METHODS`; module docstring), on all cores or not, with spheres, boxes
+    or meshes among the debris or not: each True, or None where the run does not use it."""
     if method not in METHODS.values():
         raise ValueError(f"unknown method code {method}: one of {sorted(METHODS.values())}")
 
@@ -51,11 +56,11 @@ def switches(method: int, parallel: bool) -> tuple:
         return True if flag else None
 
     return (on(method == SEMI_IMPLICIT), on(method in (DOPRI5_RKC, SEMI_IMPLICIT)),
-            on(parallel))
+            on(parallel), on(shaped))
 
 
 @kernel
-def start(y, system, mem, work, st, fixed, split, parallel):
+def start(y, system, mem, work, st, fixed, split, parallel, shaped):
     """Evaluate the rates at ``(t0, y0)`` (``rhs.rhs`` with the method's switches), register
     the contacts present at ``t0`` and pick the first step."""
     t = st.clock[CLOCK_TIME]
@@ -64,22 +69,22 @@ def start(y, system, mem, work, st, fixed, split, parallel):
         st.fail[FAIL_WHERE] = mem.candidate_i.shape[0]
         st.fail[FAIL_OTHER] = mem.candidate_i.shape[0]
         return PAIR_OVERFLOW
-    rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel)
+    rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel, shaped)
     st.counters[RHS_EVALUATIONS] += 1
     count_snaps(work.tension, st.taut)  # sets the threads' state at t0; no snap yet
     status, refresh = update_memory(t, t, y, system, mem, work, st.fail, st.atol)
     if refresh:
-        rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel)
+        rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel, shaped)
         st.counters[RHS_EVALUATIONS] += 1
     if st.clock[CLOCK_STEP] <= 0.0:
         st.clock[CLOCK_STEP] = initial_step(t, y, st.k[0], system, mem, work, st,
-                                            int(st.settings.norm), split, parallel)
+                                            int(st.settings.norm), split, parallel, shaped)
     return status
 
 
 @kernel(entry=True)
 def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp, fixed,
-            split, parallel):
+            split, parallel, shaped):
     """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
     in ``stop_is_sample``; return a status code (``DONE``, ``BUFFER_FULL``, ``LOG_FULL``,
     ``PAUSED`` or a negative failure). ``begin``: first :func:`start` the integration at
@@ -90,7 +95,7 @@ def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, 
     The one entry of the compiled steppers (numba compiles a kernel again into every kernel
     that calls it, docs/notes.md, "Compile time")."""
     if begin:
-        status = start(y, system, mem, work, st, fixed, split, parallel)
+        status = start(y, system, mem, work, st, fixed, split, parallel, shaped)
         if status != DONE:
             return status
     capacity = smp.time.shape[0]
@@ -99,31 +104,32 @@ def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, 
             return BUFFER_FULL
         if fixed is None:
             status = integrate_to(stop_time[stop_index[0]], y, system, mem, work, st, smp,
-                                  split, parallel)
+                                  split, parallel, shaped)
         else:
             status = integrate_fixed(stop_time[stop_index[0]], y, system, mem, work, st, smp,
-                                     split, parallel)
+                                     split, parallel, shaped)
         if status != DONE:
             return status
         if stop_is_sample[stop_index[0]]:
-            record_sample(st.clock[CLOCK_TIME], y, system, mem, work, st, smp, split, parallel)
+            record_sample(st.clock[CLOCK_TIME], y, system, mem, work, st, smp, split, parallel,
+                          shaped)
         stop_index[0] += 1
     return DONE
 
 
 @kernel(entry=True)
-def evaluate(t, y, dydt, system, mem, work, split, parallel):
+def evaluate(t, y, dydt, system, mem, work, split, parallel, shaped):
     """``dydt = f(t, y)`` (``rhs.rhs``), the self-contact candidates at ``y`` found first;
     returns False where there are more than ``mem`` holds (nothing evaluated). ``system``,
     ``mem``, ``work``: references (``refs.reference``)."""
     if system.self_contact and not find_candidates(y, system, mem, work):
         return False
-    rhs(t, y, dydt, system, mem, work, None, split, parallel)
+    rhs(t, y, dydt, system, mem, work, None, split, parallel, shaped)
     return True
 
 
 @kernel(entry=True)
-def sample(t, y, system, mem, work, st, smp, split, parallel):
+def sample(t, y, system, mem, work, st, smp, split, parallel, shaped):
     """Record the sample at ``(t, y)`` into the next row of ``smp`` (``common.record_sample``);
     ``system`` to ``smp``: references (``refs.reference``)."""
-    record_sample(t, y, system, mem, work, st, smp, split, parallel)
+    record_sample(t, y, system, mem, work, st, smp, split, parallel, shaped)

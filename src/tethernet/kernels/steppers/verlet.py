@@ -421,7 +421,7 @@ def _settle(y, y_cur, f_start, f_cur):
 
 
 @kernel
-def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel):
+def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, shaped):
     """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
     ``max_displacement_fraction`` of its radius, and to land on ``target``, until
     ``t == target``; returns a status code. ``st.k[0]`` holds ``dy/dt`` (friction left out) at
@@ -455,10 +455,10 @@ def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel):
         run_verlet(parallel, True, y_new, y_cur, f, f_new, h, n)
         if system.body_count > 0:
             predict_bodies(y_new, y_cur, f, h, system)
-        rhs(t_new, y_new, f_new, system, mem, work, True, split, parallel)
+        rhs(t_new, y_new, f_new, system, mem, work, True, split, parallel, shaped)
         st.counters[RHS_EVALUATIONS] += 1
         status = settle_contacts(t_new, t, y_new, f_new, system, mem, work, st, True, split,
-                                 parallel)
+                                 parallel, shaped)
         if status != OK:
             _settle(y, y_cur, f_start, f)
             return status
