@@ -6,7 +6,9 @@ events), with LLVM's share (optimisation and machine code, per code library).
     python benchmarks/compile.py --method semi-implicit --top 30
 
 The cache is a fresh temporary folder, so the figures are those of a first run on a new
-machine; nothing of the user's cache is read or written (docs/notes.md, "Compile time").
+machine; nothing of the user's cache is read or written (docs/notes.md, "Compile time"). The
+kernels compile in this process (``TETHERNET_COMPILE_WORKERS=1``), so that every compilation
+is seen and timed here, as the plans of a compile on several cores are recorded.
 """
 
 from __future__ import annotations
@@ -27,8 +29,9 @@ def main() -> None:
     args = p.parse_args()
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="tethernet-compile-")
     os.environ.pop("TETHERNET_CACHE_DIR", None)
+    os.environ["TETHERNET_COMPILE_WORKERS"] = "1"
 
-    from numba.core import codegen, event
+    from numba.core import codegen
 
     llvm = collections.defaultdict(float)
     for name in ("_optimize_functions", "_optimize_final_module", "_finalize_final_module"):
@@ -43,29 +46,19 @@ def main() -> None:
 
         setattr(codegen.CPUCodeLibrary, name, timed)
 
-    stack: list = []
-    own: dict = collections.defaultdict(float)
-    count: dict = collections.defaultdict(int)
-
-    class Listener(event.Listener):
-        def on_start(self, ev):
-            f = ev.data["dispatcher"].py_func
-            stack.append([f"{f.__module__.rsplit('.', 1)[-1]}.{f.__name__}",
-                          time.perf_counter(), 0.0])
-
-        def on_end(self, ev):
-            name, t0, inner = stack.pop()
-            dt = time.perf_counter() - t0
-            own[name] += dt - inner
-            count[name] += 1
-            if stack:
-                stack[-1][2] += dt
-
     t0 = time.perf_counter()
+    from tethernet.drivers.compile_plan import compilations
     from tethernet.drivers.compiled import compile_kernels
     imported = time.perf_counter() - t0
-    with event.install_listener("numba:compile", Listener()):
+    with compilations() as compiled:
         total = compile_kernels(args.method, args.parallel)
+    own: dict = collections.defaultdict(float)
+    count: dict = collections.defaultdict(int)
+    for dispatcher, _, seconds in compiled:
+        f = dispatcher.py_func
+        name = f"{f.__module__.rsplit('.', 1)[-1]}.{f.__name__}"
+        own[name] += seconds
+        count[name] += 1
     print(f"{args.method}{' parallel' if args.parallel else ''}: import {imported:.1f} s, "
           f"compile {total:.1f} s, {len(own)} kernels, {sum(count.values())} compilations; "
           f"LLVM {sum(llvm.values()):.1f} s (per-function passes "

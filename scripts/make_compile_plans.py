@@ -1,7 +1,7 @@
 """Record the plans of a cold compile on several cores (src/tethernet/drivers/plans/*.json,
 drivers/compile_plan.py): each method's kernels compiled serially into an empty cache, in a
 process of its own, with every kernel's signatures and callees. Run it after editing the
-kernels (tests/test_compile.py says when a plan is older than them):
+kernels (tests/test_compile_plan.py says when a plan is older than them):
 
     python scripts/make_compile_plans.py              # every variant (12, about 30 min)
     python scripts/make_compile_plans.py dopri5 semi-implicit-parallel

@@ -112,9 +112,8 @@ def cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     from .drivers.compile_plan import variant_name
 
-    shaped = any(d.type not in ("cylinder", "ground") for d in scenario.debris)
-    compiling = _compile_reporter(variant_name(scenario.integrator.method, shaped=shaped),
-                                  args.quiet)
+    compiling = _compile_reporter(
+        variant_name(scenario.integrator.method, shaped=scenario.has_shapes()), args.quiet)
     update, close = _progress_bar(scenario.duration, sys.stderr.isatty() and not args.quiet)
     try:
         try:

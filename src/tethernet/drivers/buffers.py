@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from ..kernels import layout
-from ..kernels.geometry import CYLINDER, GROUND
 from ..kernels.refs import reference
 from ..kernels.state import new_damping, new_memory, new_work
 from ..kernels.steppers import drive
@@ -92,16 +91,10 @@ def switches(method: str, parallel: bool, shaped: bool = False) -> tuple:
     return drive.switches(drive.METHODS[method], parallel, shaped)
 
 
-def has_shapes(model: Model) -> bool:
-    """Whether the run has a sphere, a box or a mesh among its debris (the ``shaped`` switch:
-    only such runs compile those shapes' contact)."""
-    return bool(np.any(~np.isin(model.system.debris_type, (CYLINDER, GROUND))))
-
-
 def model_switches(model: Model) -> tuple:
     method = model.scenario.integrator.method
     return switches("dopri5" if method == "scipy" else method,
-                    bool(model.system.parallel_threads), has_shapes(model))
+                    bool(model.system.parallel_threads), model.scenario.has_shapes())
 
 
 def new_samples(model: Model, rows: int) -> Samples:

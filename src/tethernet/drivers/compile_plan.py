@@ -80,9 +80,9 @@ def read_plan(path: Path) -> dict:
 
 
 def usable_plan(variant: str, folder: Path = PLANS_DIR) -> Path | None:
-    """The plan file of ``variant`` (a method, ``-parallel`` for the parallel variant), or None
-    where there is none or it was recorded with other numba, numpy or Python versions (whose
-    types may not unpickle, and whose signatures may differ)."""
+    """The plan file of ``variant`` (:func:`variant_name`), or None where there is none or it
+    was recorded with other numba, numpy or Python versions (whose types may not unpickle, and
+    whose signatures may differ)."""
     path = Path(folder) / f"{variant}.json"
     if not path.exists():
         return None
@@ -94,9 +94,10 @@ def usable_plan(variant: str, folder: Path = PLANS_DIR) -> Path | None:
 
 
 @contextlib.contextmanager
-def recording():
-    """Record, while the block runs, every kernel of this package that numba compiles: the
-    yielded list receives the plan's tasks (:func:`tasks_from`) when the block ends."""
+def compilations():
+    """Every compilation numba makes while the block runs, as it ends, into the yielded list:
+    ``(dispatcher, argument types, own seconds)``, the seconds exclusive of the kernels it
+    compiled in turn (numba's ``numba:compile`` events nest)."""
     from numba.core import event
 
     stack: list = []
@@ -113,8 +114,16 @@ def recording():
                 stack[-1][1] += seconds
             compiled.append((ev.data["dispatcher"], tuple(ev.data["args"]), seconds - inner))
 
-    tasks: list = []
     with event.install_listener("numba:compile", Listener()):
+        yield compiled
+
+
+@contextlib.contextmanager
+def recording():
+    """Record, while the block runs, every kernel of this package that numba compiles: the
+    yielded list receives the plan's tasks (:func:`tasks_from`) when the block ends."""
+    tasks: list = []
+    with compilations() as compiled:
         yield tasks
     tasks.extend(tasks_from(compiled))
 

@@ -23,8 +23,8 @@ from ..model.scenario import load_scenario
 from ..model.system import Model, assemble
 from ..results import Results, ResultsWriter
 from .compile_plan import available_workers, compile_planned, usable_plan, variant_name
-from .buffers import (grow_log, has_shapes, model_switches, new_memory_and_work, new_samples,
-                      new_stepper, new_writer, sample_rows, switches)
+from .buffers import (grow_log, model_switches, new_memory_and_work, new_samples, new_stepper,
+                      new_writer, sample_rows, switches)
 from .output import (RunInterrupted, close_run, failure_message, final_attrs, flush_samples,
                      marked_failed_if_interrupted, open_contacts)
 
@@ -103,11 +103,11 @@ def compile_for(scenarios) -> float:
     ``scenarios`` use (a campaign's parent fills the cache before its workers start)."""
     seen: dict[tuple, float] = {}
     for s in scenarios:
-        shaped = any(d.type not in ("cylinder", "ground") for d in s.debris)
-        key = (s.integrator.method, s.integrator.parallel, s.net.nodes_per_side, shaped)
+        key = (s.integrator.method, s.integrator.parallel, s.net.nodes_per_side,
+               s.has_shapes())
         if key not in seen and s.integrator.method != "scipy":
             parallel = bool(s.integrator.parallel and assemble(s).system.parallel_threads)
-            seen[key] = compile_kernels(s.integrator.method, parallel, shaped=shaped)
+            seen[key] = compile_kernels(s.integrator.method, parallel, shaped=s.has_shapes())
     return sum(seen.values())
 
 
@@ -241,7 +241,7 @@ def run_compiled(model: Model, path: Path, progress: Callable[[float], None] | N
     ``runner.run``)."""
     compile_s = compile_kernels(model.scenario.integrator.method,
                                 bool(model.system.parallel_threads),
-                                compile_progress, has_shapes(model))
+                                compile_progress, model.scenario.has_shapes())
     writer = new_writer(model, path)
     writer.set_attrs(compile_time_s=compile_s)
     with marked_failed_if_interrupted(writer):

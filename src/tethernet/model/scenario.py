@@ -442,6 +442,11 @@ class Scenario:
     contact_pairs: list[ContactPairConfig] = field(default_factory=list)
 
     # -- derived data ------------------------------------------------------------------
+    def has_shapes(self) -> bool:
+        """Whether a sphere, a box or a mesh is among the debris: only such runs compile
+        those shapes' contact (the ``shaped`` switch, kernels/steppers/drive.py)."""
+        return any(d.type not in ("cylinder", "ground") for d in self.debris)
+
     def material_table(self) -> dict[str, Material]:
         """Built-in materials updated with the scenario's own."""
         table = dict(BUILTIN_MATERIALS)
