@@ -23,16 +23,19 @@ EA = 70e9 * math.pi * 1e-3 ** 2  # Kevlar, 1 mm radius: 2.1991e5 N
 
 
 def _square(side: float, closing: dict, beta: float = 0.0, speed: float = 0.0,
-            drift=(0.0, 0.0, 0.0), duration: float = 1.0, interval: float = 0.01):
+            drift=(0.0, 0.0, 0.0), duration: float = 1.0, interval: float = 0.01,
+            integrator: dict | None = None):
     """Four 0.5 kg point bodies at the corners of a square of ``side`` about the origin,
-    moving out from the centre at ``speed`` plus ``drift``, the drawstring round them."""
+    moving out from the centre at ``speed`` plus ``drift``, the drawstring round them;
+    dopri5 at 1e-10 unless ``integrator`` says otherwise."""
     s = tethernet.load_scenario({
         "name": "loop", "duration": duration, "net": {"beta": beta},
         # an elastic cord a thousand times softer than Kevlar (E = 70 MPa)
         "materials": {"cord": {"density": 1100.0, "young_modulus": 7e7,
                                "shear_modulus": 2.6e7, "poisson_ratio": 0.35}},
         "contact": {"self_contact": False}, "output": {"interval": interval},
-        "integrator": {"dopri5": {"rtol": 1e-10, "atol": 1e-12}, "energy_atol": 1e-12},
+        "integrator": integrator or {"dopri5": {"rtol": 1e-10, "atol": 1e-12},
+                                     "energy_atol": 1e-12},
         "closing": {"enabled": True, "nodes": [1, 2, 3, 4], **closing}})
     h = side / 2.0
     pos = np.array([[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]])
@@ -69,7 +72,8 @@ def test_the_natural_length_law():
                              line_lock=np.array([4.0, 4.0, 12.0, 4.0]),
                              line_trigger=np.array([lines.TRIGGERS[k] for k in (
                                  "time", "first_contact", "time", "closing_locked")]),
-                             line_delay=np.array([1.0, 0.5, 0.0, 0.0]))
+                             line_delay=np.array([1.0, 0.5, 0.0, 0.0]),
+                             line_block=np.full(4, -1))
     law = lines.natural_length.py_func
     reel = lines.reel_start.py_func
     lines_reel_start, lines.reel_start = lines.reel_start, reel  # the law calls it
@@ -77,17 +81,17 @@ def test_the_natural_length_law():
         no_contact = np.full(6, np.nan)
         contact = no_contact.copy()
         contact[0] = 2.0
-        assert law(system, no_contact, 0, 0.5) == (10.0, 0.0)
-        assert law(system, no_contact, 0, 2.0) == (8.0, -2.0)
-        assert law(system, no_contact, 0, 5.0) == (4.0, 0.0)
-        assert law(system, no_contact, 1, 100.0) == (10.0, 0.0)
-        assert law(system, contact, 1, 3.5) == (8.0, -2.0)
-        assert law(system, no_contact, 2, 1.0) == (11.0, 1.0)
-        assert law(system, no_contact, 2, 3.0) == (12.0, 0.0)
+        assert law(system, no_contact, 0, 0.5, None) == (10.0, 0.0)
+        assert law(system, no_contact, 0, 2.0, None) == (8.0, -2.0)
+        assert law(system, no_contact, 0, 5.0, None) == (4.0, 0.0)
+        assert law(system, no_contact, 1, 100.0, None) == (10.0, 0.0)
+        assert law(system, contact, 1, 3.5, None) == (8.0, -2.0)
+        assert law(system, no_contact, 2, 1.0, None) == (11.0, 1.0)
+        assert law(system, no_contact, 2, 3.0, None) == (12.0, 0.0)
         locked = contact.copy()
         locked[5] = 3.0  # layout.EVENT_CLOSING_LOCKED
-        assert law(system, contact, 3, 4.0) == (10.0, 0.0)
-        assert law(system, locked, 3, 4.0) == (9.0, -1.0)
+        assert law(system, contact, 3, 4.0, None) == (10.0, 0.0)
+        assert law(system, locked, 3, 4.0, None) == (9.0, -1.0)
     finally:
         lines.reel_start = lines_reel_start
 
@@ -134,7 +138,105 @@ def test_reeling_in_a_spinning_loop_spins_it_up(tmp_path):
     assert r.line_state[-1, 0, 1] == 4.0 and np.all(r.line_state[:, 0, 2] > 0.0)
 
 
-def test_closing_input_is_checked():
+def _reel_law(t, start, rate, tau, length0):
+    """The natural length of a first-order winch commanded to reel in at ``rate`` from
+    ``start``: ``L0 - rate (u - tau (1 - exp(-u / tau)))``, ``u = t - start``."""
+    u = np.maximum(t - start, 0.0)
+    return length0 - rate * (u - tau * (1.0 - np.exp(-u / tau)))
+
+
+@pytest.mark.parametrize("method, rate, limit, tol", [
+    ("dopri5", 0.5, math.inf, 1e-9), ("dopri5", 0.5, 0.3, 1e-9),
+    ("semi-implicit", 0.5, math.inf, 0.5 * 1e-3 * 0.5 + 2e-6)])
+def test_an_actuated_winch_follows_its_first_order_law(tmp_path, method, rate, limit, tol):
+    """A slack drawstring (natural length 12 m round an 8 m loop, so no tension) on winches
+    with a time constant of 0.2 s, commanded from 0.1 s to reel in at 0.5 m/s (or at the rate
+    limit of 0.3 m/s): the natural length follows the closed form of :func:`_reel_law` with
+    the smaller of the two rates (dopri5 to 1e-9 m; the semi-implicit method's Heun steps at
+    ``h`` = 1 ms to 2e-6 m beyond the ``h rate / 2`` its step onto the start leaves, as every
+    breakpoint of a law does there, docs/integrators.md), locks at 9 m (the event within an
+    output interval of the crossing) and then stays there."""
+    tau, start, length0, lock = 0.2, 0.1, 12.0, 9.0
+    closing = {"length": length0, "lock_length": lock, "rate": rate, "trigger": "time",
+               "delay": start, "actuator": {"time_constant": tau, "max_rate": limit}}
+    model = _square(2.0, closing, duration=13.0, interval=0.01, integrator=None
+                    if method == "dopri5" else {"method": method,
+                                                "semi_implicit": {"time_step": 1e-3}})
+    r = runner.run_model(model, tmp_path)
+    t = r.time
+    natural = r.line_state[:, 0, 1]
+    assert np.all(r.line_state[:, 0, 2] == 0.0)  # slack all along
+    speed = min(rate, limit)
+    law = _reel_law(t, start, speed, tau, length0)
+    crossing = t[np.argmax(law <= lock)]
+    before = t < crossing - 0.01
+    assert np.max(np.abs(natural[before] - law[before])) < tol
+    assert np.max(np.abs(natural[t > crossing + 0.01] - lock)) < 1e-3 * speed
+    assert r.events["closing_locked"] == pytest.approx(crossing, abs=0.011)
+    assert r.events["closing_started"] == pytest.approx(start, abs=1e-12)
+
+
+def test_tension_control_lets_a_spinning_loop_out_to_the_commanded_tension(tmp_path):
+    """Four 0.5 kg bodies spinning at 2 rad/s round a 2 m square, held by an elastic
+    drawstring at its tension of equilibrium ``T0 = m omega^2 r0 / sqrt(2)`` = 2 N, its
+    winches (time constant 0.05 s) under tension control at ``T_c`` = 1 N with a gain of
+    1 m/s per N: they pay out, the loop widens and, its angular momentum kept, its tension
+    falls as ``1 / r^3`` until it is ``T_c``, at ``r = r0 (T0 / T_c)^(1/3)``. Measured at 30
+    s (the approach is monotonic, the tension 1.076 N at 6 s, 1.0044 N at 15 s): the tension
+    within 0.1 % of 1 N, the mean squared radius within 0.1 % of the prediction; the momenta
+    kept and the energy balance (the winches' work external) to 1e-6."""
+    m, omega, r0 = 0.5, 2.0, math.sqrt(2.0)
+    ea = 7e7 * math.pi * 1e-3 ** 2
+    tension0 = m * omega ** 2 * r0 / math.sqrt(2.0)
+    model = _square(2.0, {"length": 8.0 / (1.0 + tension0 / ea), "lock_length": 4.0,
+                          "material": "cord", "trigger": "time",
+                          "actuator": {"time_constant": 0.05, "control": "tension",
+                                       "tension": 1.0, "gain": 1.0}},
+                    beta=1e-3, duration=30.0, interval=0.1)
+    pos = model.y0[:12].reshape(4, 3)
+    vel = model.y0[12:24].reshape(4, 3)
+    vel += omega * np.stack([-pos[:, 1], pos[:, 0], 0 * pos[:, 0]], axis=1)
+    r = runner.run_model(model, tmp_path)
+    x, v = r.node_position, r.node_velocity
+    h = (m * np.cross(x, v)).sum(axis=1)
+    assert np.max(np.abs(h - h[0])) < 1e-9 * abs(h[0, 2])
+    assert np.max(np.abs(r.momentum)) < 1e-12
+    r2 = np.sum(x[:, :, :2] ** 2, axis=2).mean(axis=1)
+    assert r.line_state[-1, 0, 2] == pytest.approx(1.0, rel=1e-3)
+    assert r2[-1] == pytest.approx(r0 ** 2 * (tension0 / 1.0) ** (2.0 / 3.0), rel=1e-3)
+    assert r.line_state[-1, 0, 1] > model.system.line_length[0] + 1.5  # paid out
+    assert r.summary["energy_balance_error"] < 1e-6
+    assert r.events["closing_locked"] is None
+
+
+def test_a_winch_stalls_at_its_force_limit(tmp_path):
+    """The spinning loop of the test above (2 N) reeled in at 0.5 m/s by winches of 0.05 s
+    with a force limit of 2.5 N: reeling in, the loop spins up and its tension grows as ``1 /
+    r^3``, and the winches slow as ``1 - T / 2.5 N`` (the motor's torque-speed line) until
+    they stall: the tension rises to the limit and never passes it, and the loop settles at
+    ``r = r0 (T0 / 2.5 N)^(1/3)``. Measured at 30 s: the tension within 0.2 % of the limit,
+    the mean squared radius within 0.2 % of that prediction, the energy balance to 1e-6."""
+    m, omega, r0 = 0.5, 2.0, math.sqrt(2.0)
+    ea = 7e7 * math.pi * 1e-3 ** 2
+    tension0 = m * omega ** 2 * r0 / math.sqrt(2.0)
+    model = _square(2.0, {"length": 8.0 / (1.0 + tension0 / ea), "lock_length": 4.0,
+                          "rate": 0.5, "material": "cord", "trigger": "time",
+                          "actuator": {"time_constant": 0.05, "max_force": 2.5}},
+                    beta=1e-3, duration=30.0, interval=0.05)
+    pos = model.y0[:12].reshape(4, 3)
+    vel = model.y0[12:24].reshape(4, 3)
+    vel += omega * np.stack([-pos[:, 1], pos[:, 0], 0 * pos[:, 0]], axis=1)
+    r = runner.run_model(model, tmp_path)
+    tension = r.line_state[:, 0, 2]
+    assert np.all(tension < 2.5)
+    assert tension[-1] == pytest.approx(2.5, rel=2e-3)
+    r2 = np.sum(r.node_position[:, :, :2] ** 2, axis=2).mean(axis=1)
+    assert r2[-1] == pytest.approx(r0 ** 2 * (tension0 / 2.5) ** (2.0 / 3.0), rel=2e-3)
+    assert r.summary["energy_balance_error"] < 1e-6
+    assert r.events["closing_locked"] is None
+
+
+def test_closing_input_is_checked(tmp_path):
     with pytest.raises(ScenarioError, match=r"closing.nodes = \[1, 2\] .*three distinct"):
         load_scenario({"name": "x", "closing": {"enabled": True, "nodes": [1, 2]}})
     with pytest.raises(ScenarioError, match=r"closing.nodes = .*node 41 is not a node"):
@@ -146,6 +248,27 @@ def test_closing_input_is_checked():
     s = load_scenario({"name": "x", "closing": {"enabled": True, "lock_length": 30.0}})
     with pytest.raises(ScenarioError, match=r"natural length, 28 m"):
         assemble(s)
+    closing = {"enabled": True, "actuator": {"control": "tension"}}
+    with pytest.raises(ScenarioError, match=r"closing.actuator.time_constant = 0 is not "
+                                            r"allowed with closing.actuator.control = 'tension'"):
+        load_scenario({"name": "x", "closing": closing})
+    closing = {"enabled": True, "actuator": {"max_force": 10.0}}
+    with pytest.raises(ScenarioError, match=r"closing.actuator.max_force = 10.0: expected a "
+                                            r"time constant > 0"):
+        load_scenario({"name": "x", "closing": closing})
+    closing = {"enabled": True, "actuator": {"time_constant": 0.1, "control": "tension",
+                                             "tension": 50.0, "max_force": 20.0}}
+    with pytest.raises(ScenarioError, match=r"closing.actuator.tension = 50.0 is not allowed: "
+                                            r"expected less than closing.actuator.max_force"):
+        load_scenario({"name": "x", "closing": closing})
+    with pytest.raises(ScenarioError, match=r"closing.actuator.time_constant = -1"):
+        load_scenario({"name": "x", "closing": {"enabled": True,
+                                                "actuator": {"time_constant": -1.0}}})
+    with pytest.raises(ScenarioError, match=r"closing.actuator.time_constant = 1e-05 s is not "
+                                            r"allowed with integrator.method = 'semi-implicit'"):
+        tethernet.run("capture-closing", {"integrator.method": "semi-implicit",
+                                          "closing.actuator.time_constant": 1e-5},
+                      out=tmp_path / "run")
 
 
 @pytest.mark.parametrize("closing, said", [

@@ -69,6 +69,11 @@ def test_tether_input_is_checked():
     with pytest.raises(ScenarioError, match=r"winch_trigger = 'closing_locked' .*closing"):
         load_scenario({"name": "x", "tether": {"enabled": True,
                                                "winch_trigger": "closing_locked"}})
+    with pytest.raises(ScenarioError, match=r"tether.winch_lock_length = 3.0 .*tension.: "
+                                            r"expected less than the winch segment"):
+        load_scenario({"name": "x", "tether": {
+            "enabled": True, "length": 20.0, "winch_lock_length": 3.0,
+            "winch_actuator": {"time_constant": 0.1, "control": "tension"}}})
     with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].end"):
         load_scenario({"name": "x", "tether": {"enabled": True},
                        "chaser": {"thrust": [{"force": [1, 0, 0], "start": 2.0, "end": 1.0}]}})
@@ -88,6 +93,30 @@ def test_a_tethered_net_keeps_its_momentum_while_the_winch_reels(tmp_path):
     tension = r.thread_tension[:, 64:]
     assert tension.max() > 0.0 and r.line_state[:, -1, 2].max() > 0.0  # taut, both parts
     assert r.line_state[-1, -1, 1] < 2.0  # reeled in
+    assert r.summary["energy_balance_error"] < 1e-4
+
+
+def test_a_tension_controlled_winch_takes_in_the_slack_tether(tmp_path):
+    """The tethered deployment with the chaser's winch under tension control (2 N, a gain of
+    0.5 m/s per N, a time constant of 0.05 s): while the tether is slack the winch reels in at
+    ``gain T_c`` = 1 m/s (after its first-order rise: 0.9975 m/s at 0.3 s, ``1 - exp(-6)``),
+    pays out while the tension it meets is above 2 N, and stops at its lock length (a tenth
+    of the 2 m segment). All forces internal: the momentum stays to 1e-13; the winch's work,
+    external, closes the energy balance to 1e-4."""
+    s = _tethered({"length": 8.0, "segments": 4, "attach": "bridle",
+                   "winch_actuator": {"time_constant": 0.05, "control": "tension",
+                                      "tension": 2.0, "gain": 0.5}},
+                  {"mass": 50.0}, output={"interval": 0.01})
+    r = runner.run_model(assemble(s), tmp_path)
+    t, natural, tension = r.time, r.line_state[:, -1, 1], r.line_state[:, -1, 2]
+    speed = np.gradient(natural, t)
+    slack = (t > 0.3) & (t < 1.0)
+    assert np.all(tension[slack] == 0.0)
+    assert np.all(np.abs(speed[slack] + 1.0) < 1e-2)
+    assert speed[(t > 0.4) & (t < 0.5)] == pytest.approx(-1.0, abs=1e-3)
+    assert np.any((tension > 2.0) & (speed > 0.0))  # paid out against the load
+    assert natural[-1] == pytest.approx(0.2, abs=1e-4) and natural.min() >= 0.2 - 1e-4
+    assert r.summary["momentum_drift"] < 1e-13
     assert r.summary["energy_balance_error"] < 1e-4
 
 

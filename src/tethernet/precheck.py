@@ -105,10 +105,21 @@ def check_resources(s: Scenario, out: Path) -> None:
 
 def check_time_step(s: Scenario, net) -> None:
     """Refuse an ``integrator.semi_implicit.time_step`` beyond the threads' stability bound
-    ``2 / omega_max`` (the results would be garbage, not a failure)."""
-    if s.integrator.method != "semi-implicit" or s.integrator.time_step is None:
+    ``2 / omega_max``, and an actuated winch whose time constant is at most half the step
+    (Heun's bound, ``h < 2 tau``): the results would be garbage, not a failure."""
+    if s.integrator.method != "semi-implicit":
         return
     omega = highest_natural_frequency_bound(net)
+    h = s.integrator.time_step if s.integrator.time_step is not None else (
+        1.0 / omega if omega > 0.0 else math.inf)
+    for where, a, on in (("closing.actuator", s.closing.actuator, s.closing.enabled),
+                         ("tether.winch_actuator", s.tether.winch_actuator, s.tether.enabled)):
+        if on and a.actuated() and math.isfinite(h) and a.time_constant <= h / 2.0:
+            raise ScenarioError(f"{where}.time_constant = {a.time_constant:g} s is not allowed "
+                                f"with integrator.method = 'semi-implicit' at its step {h:.4g} "
+                                f"s: expected more than half the step, {h / 2.0:.4g} s")
+    if s.integrator.time_step is None:
+        return
     if omega > 0.0 and s.integrator.time_step > 2.0 / omega:
         raise ScenarioError(f"integrator.semi_implicit.time_step = {s.integrator.time_step:g} s "
                             f"is beyond the semi-implicit stability bound 2 / omega_max = "

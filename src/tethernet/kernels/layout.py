@@ -13,10 +13,15 @@ energy accumulators    :func:`energy_offset`        ``ENERGY_COUNT`` J, ``ENERGY
 body blocks            :func:`body_offset`          (B, ``BODY_BLOCK``): centre of mass (3),
                                                     orientation quaternion ``(w, x, y, z)`` (4),
                                                     velocity (3), angular velocity (3)
+winch blocks           after the body blocks        (W, ``WINCH_BLOCK``): an actuated winch's
+                                                    line's natural length ``L`` (m) and its
+                                                    reel speed (m/s)
 =====================  ===========================  ==========================================
 
 Each free debris has a block (bodies.py, docs/model.md §14); fixed and prescribed debris have
-none (their pose is a constant, or a law of time, of the run).
+none (their pose is a constant, or a law of time, of the run). Each line whose winch is a
+first-order actuator has a winch block (lines.py, docs/model.md §14.6, at
+``System.line_block``); an ideal winch has none (its natural length is a law of time).
 
 The offsets are kernels (numba inlines them); Python code (the assembly, ``model/system.py``)
 calls their ``py_func``, so both compute them from one definition.
@@ -37,6 +42,11 @@ BODY_CENTER = 0
 BODY_ORIENTATION = 3
 BODY_VELOCITY = 7
 BODY_ANGULAR_VELOCITY = 10
+
+# --- an actuated winch's block (lines.py)
+WINCH_BLOCK = 2
+WINCH_LENGTH = 0   # the line's natural length L, m
+WINCH_SPEED = 1    # the reel speed v, m/s (> 0 pays out); L' = v but at the lock
 
 # --- Stepper.clock
 CLOCK_TIME = 0       # t of the last accepted step, s
@@ -133,6 +143,8 @@ def slot_index(node, slots_per_node, debris_slot_offset, face):
     return node * slots_per_node + debris_slot_offset + face
 
 
-def state_size(node_count: int, slots_per_node: int, body_count: int = 0) -> int:
+def state_size(node_count: int, slots_per_node: int, body_count: int = 0,
+               winch_count: int = 0) -> int:
     """Length of the state vector."""
-    return body_offset.py_func(node_count, slots_per_node) + BODY_BLOCK * body_count
+    return (body_offset.py_func(node_count, slots_per_node) + BODY_BLOCK * body_count
+            + WINCH_BLOCK * winch_count)

@@ -90,7 +90,8 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
                                  work.tension)
     p_ext = external_forces(t, pos, vel, system, force)
     if system.line_length.shape[0] > 0:
-        p_line, p_winch = line_forces(t, pos, vel, system, mem.events, force, work.line_state)
+        p_line, p_winch = line_forces(t, pos, vel, y, dydt, system, mem.events, force,
+                                      work.line_state)
         p_thread += p_line
         p_ext += p_winch
     p_contact = 0.0

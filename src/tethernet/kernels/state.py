@@ -107,6 +107,13 @@ class System(NamedTuple):
     line_trigger: np.ndarray         # (Lc,) int, lines.TRIGGER_*
     line_delay: np.ndarray           # (Lc,) s after the trigger
     line_lock: np.ndarray            # (Lc,) m, natural length at which it locks
+    line_block: np.ndarray           # (Lc,) int: its winch block in the state, -1: ideal winch
+    line_time_constant: np.ndarray   # (Lc,) s, an actuated winch's
+    line_control: np.ndarray         # (Lc,) int, lines.CONTROL_*
+    line_tension: np.ndarray         # (Lc,) N, the commanded tension (tension control)
+    line_gain: np.ndarray            # (Lc,) m/s per N (tension control)
+    line_max_rate: np.ndarray        # (Lc,) m/s, the reel speed's limit
+    line_max_force: np.ndarray       # (Lc,) N, the tension above which it does not reel in
     closing_line: int                # the closing mechanism's line, -1: none
     closing_length: float            # m: the mouth is closed at this line length
 

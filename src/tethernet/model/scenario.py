@@ -143,6 +143,29 @@ class OrbitConfig:
 
 
 @dataclass(frozen=True)
+class WinchActuator:
+    """A winch as a first-order actuator (docs/model.md §14.6), where ``time_constant`` > 0;
+    with 0 (the default) the winch is ideal and its line's natural length follows the law
+    exactly. The actuated winch's reel speed ``L'`` follows a command ``r`` with that time
+    constant (s): ``r`` is the law's ``-rate`` once it has started (``control = "rate"``) or
+    ``gain (T - tension)`` (``"tension"``: pay out above the commanded ``tension`` N, reel in
+    below it; ``gain`` in m/s per N), at most ``max_rate`` m/s either way; reeling in, it
+    slows as ``1 - T / max_force`` (a motor's torque-speed line: at ``max_force`` N it stalls
+    and holds), and it stops at the lock length."""
+
+    time_constant: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
+    control: Literal["rate", "tension"] = "rate"
+    tension: float = field(default=0.0, metadata=NON_NEGATIVE)  # N
+    gain: float = field(default=0.01, metadata=POSITIVE)  # m/s per N
+    max_rate: float = field(default=math.inf, metadata={**POSITIVE, "infinite": True})  # m/s
+    max_force: float = field(default=math.inf, metadata={**POSITIVE, "infinite": True})  # N
+
+    def actuated(self) -> bool:
+        """True where the winch has a state of its own (a time constant)."""
+        return self.time_constant > 0.0
+
+
+@dataclass(frozen=True)
 class ClosingConfig:
     """The closing mechanism (docs/model.md §14.6), off unless ``enabled``: a drawstring, a
     massless tension-only line of ``material`` and ``radius`` (m) run in a loop through
@@ -150,8 +173,8 @@ class ClosingConfig:
     the paper's) over frictionless pulleys, reeled in by winches in them at ``rate`` (m/s of
     the loop's natural length) from ``delay`` s after the ``trigger`` (``"time"``: t = 0;
     ``"first_contact"``; ``"closure"``, the paper's closure event) until its natural length is
-    ``lock_length`` (m), where it locks. Its
-    natural length before that is ``length`` (m; unset: the loop's length in the fully
+    ``lock_length`` (m), where it locks; ``actuator`` makes the winches a first-order actuator
+    with tension control and limits (:class:`WinchActuator`). Its natural length before that is ``length`` (m; unset: the loop's length in the fully
     deployed net, so that it is slack until the net has opened). The mouth counts as closed
     (event ``mouth_closed``) once the loop is at most ``closed_length`` long (m; unset: 1.5
     times ``lock_length``)."""
@@ -166,6 +189,7 @@ class ClosingConfig:
     rate: float = field(default=1.0, metadata=NON_NEGATIVE)  # m/s
     lock_length: float = field(default=4.0, metadata=POSITIVE)  # m
     closed_length: float | None = field(default=None, metadata=POSITIVE)  # m
+    actuator: WinchActuator = field(default_factory=WinchActuator)
 
     def mouth_length(self) -> float:
         """The loop's length (m) at which the mouth counts as closed."""
@@ -207,7 +231,7 @@ class TetherConfig:
     0 holds) from ``winch_delay`` s after the ``winch_trigger`` (``"time"``: t = 0, or the
     instant of the event ``"first_contact"``, ``"closure"`` or ``"closing_locked"``) until it is
     ``winch_lock_length`` m (unset: a tenth of a segment reeling in, twice a segment paying
-    out)."""
+    out); ``winch_actuator`` makes it a first-order actuator (:class:`WinchActuator`)."""
 
     enabled: bool = False
     length: float = field(default=20.0, metadata=POSITIVE)  # m
@@ -220,6 +244,7 @@ class TetherConfig:
     winch_trigger: Literal["time", "first_contact", "closure", "closing_locked"] = "time"
     winch_delay: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
     winch_lock_length: float | None = field(default=None, metadata=POSITIVE)  # m
+    winch_actuator: WinchActuator = field(default_factory=WinchActuator)
 
     def lock_length(self) -> float:
         """The winch line's natural length where it locks (m)."""
@@ -631,6 +656,23 @@ def _either(choices) -> str:
     return ", ".join(quoted[:-1]) + " or " + quoted[-1]
 
 
+def _check_actuator(where: str, a: WinchActuator) -> None:
+    """An ideal winch (no time constant) takes no control or limit; a commanded tension is
+    below the force limit."""
+    if not a.actuated():
+        for key, value, default in (("control", a.control, "rate"),
+                                    ("max_rate", a.max_rate, math.inf),
+                                    ("max_force", a.max_force, math.inf)):
+            if value != default:
+                raise ScenarioError(f"{where}.time_constant = 0 is not allowed with "
+                                    f"{where}.{key} = {value!r}: expected a time constant > 0 "
+                                    "(s; with 0 the winch is ideal and holds its law's rate "
+                                    "whatever the tension)")
+    if a.control == "tension" and a.tension >= a.max_force:
+        raise ScenarioError(f"{where}.tension = {a.tension!r} is not allowed: expected less "
+                            f"than {where}.max_force ({a.max_force!r} N)")
+
+
 def _check_closing(c: ClosingConfig, node_count: int, materials) -> None:
     """The drawstring's nodes (at least three distinct, each a node of the net), material and
     lengths (the lock length below the natural length)."""
@@ -650,6 +692,7 @@ def _check_closing(c: ClosingConfig, node_count: int, materials) -> None:
     if c.length is not None and c.lock_length >= c.length:
         raise ScenarioError(f"closing.lock_length = {c.lock_length!r} is not allowed: expected "
                             f"less than closing.length ({c.length!r})")
+    _check_actuator("closing.actuator", c.actuator)
 
 
 def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
@@ -672,6 +715,12 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
                             f"{'less' if t.winch_rate > 0.0 else 'more'} than the winch "
                             f"segment's natural length, {segment:.4g} m (tether.length / "
                             "tether.segments)")
+    if t.winch_actuator.control == "tension" and lock >= segment:
+        raise ScenarioError(f"tether.winch_lock_length = {lock!r} is not allowed with "
+                            "tether.winch_actuator.control = 'tension': expected less than the "
+                            f"winch segment's natural length, {segment:.4g} m (the shortest it "
+                            "reels in to)")
+    _check_actuator("tether.winch_actuator", t.winch_actuator)
     if c.position is not None:
         _vector("chaser.position", c.position)
     _vector("chaser.velocity", c.velocity)

@@ -11,14 +11,14 @@ import numpy as np
 from ..kernels import bodies, geometry, laws
 from ..kernels import lines as lines_kernel
 from ..kernels.layout import (BODY_ANGULAR_VELOCITY, BODY_BLOCK, BODY_CENTER, BODY_ORIENTATION,
-                              BODY_VELOCITY, ENERGY_COUNT, body_offset, bristle_offset,
-                              energy_offset, state_size)
+                              BODY_VELOCITY, ENERGY_COUNT, WINCH_BLOCK, WINCH_LENGTH,
+                              body_offset, bristle_offset, energy_offset, state_size)
 from ..kernels.state import MeshArrays, MeshCache, System, net_parts, new_mesh_cache
 from .materials import Material, effective_shear_modulus, effective_young_modulus, pair_key
 from .net import Net, build_net, initial_state, thread_damping
 from . import shapes
 from .rigid import angular_velocity_of, inertia_of, mass_of, orientation_of, rotation_matrix
-from .scenario import OrbitConfig, Scenario, ScenarioError
+from .scenario import OrbitConfig, Scenario, ScenarioError, WinchActuator
 from .tether import Tether, attach_tether, tether_state
 
 
@@ -202,7 +202,8 @@ def assemble(s: Scenario, net: Net | None = None,
     closing = closing_line(s, net, materials)
     lines = [x for x in (closing, winch_line(s, tether)) if x is not None]
     closing_arrays = line_arrays(lines, 0 if closing is not None else -1,
-                                 s.closing.mouth_length())
+                                 s.closing.mouth_length(), bodies_at + BODY_BLOCK * len(free))
+    winches = [x for x in lines if x.actuator.actuated()]
     # the applied forces, then the chaser's thrust
     forces = [(f.node - 1, f) for f in s.applied_forces] + (
         [(tether.chaser, f) for f in s.chaser.thrust] if tether is not None else [])
@@ -261,7 +262,7 @@ def assemble(s: Scenario, net: Net | None = None,
         pos, vel = tether_state(tether, s, pos, vel)
     if not allow_initial_contact:
         _check_initial_overlap(s, system, pos)
-    size = state_size(n, slots_per_node, len(free))
+    size = state_size(n, slots_per_node, len(free), len(winches))
     bristle_at = bristle_offset.py_func(n)
     energy_at = energy_offset.py_func(n, slots_per_node)
     y0 = np.zeros(size)
@@ -274,6 +275,9 @@ def assemble(s: Scenario, net: Net | None = None,
         y0[b + BODY_VELOCITY: b + BODY_VELOCITY + 3] = d.velocity
         y0[b + BODY_ANGULAR_VELOCITY: b + BODY_ANGULAR_VELOCITY + 3] = (
             rotation_matrix(d_orientation[k]).T @ angular_velocity_of(d))
+    for line, b in zip(lines, closing_arrays["line_block"]):
+        if b >= 0:  # an actuated winch starts at its natural length, at rest
+            y0[b + WINCH_LENGTH] = line.length
     atol = np.full(size, s.integrator.atol)
     atol[bristle_at: energy_at] = s.integrator.bristle_atol
     atol[energy_at: energy_at + ENERGY_COUNT] = s.integrator.energy_atol
@@ -285,7 +289,7 @@ def assemble(s: Scenario, net: Net | None = None,
 
 class Line(NamedTuple):
     """One line of ``kernels/lines.py``: its nodes (0-based), loop or not, ``E A`` (N), natural
-    length (m) and its winch's law (rate m/s, trigger, delay s, lock length m)."""
+    length (m), its winch's law (rate m/s, trigger, delay s, lock length m) and actuator."""
 
     nodes: np.ndarray
     closed: bool
@@ -295,10 +299,16 @@ class Line(NamedTuple):
     trigger: str
     delay: float
     lock: float
+    actuator: WinchActuator
 
     def law_times(self) -> tuple[float, ...]:
-        """The law's start and lock (s) where they are known in advance (a time trigger)."""
-        if self.trigger != "time" or self.rate == 0.0:
+        """The law's breakpoints (s) where they are known in advance (a time trigger): its
+        start, and an ideal winch's lock."""
+        if self.trigger != "time":
+            return ()
+        if self.actuator.actuated():
+            return (self.delay,)
+        if self.rate == 0.0:
             return ()
         return (self.delay, self.delay + (self.length - self.lock) / self.rate)
 
@@ -319,7 +329,7 @@ def closing_line(s: Scenario, net: Net, materials: dict[str, Material]) -> Line 
                             f"less than the drawstring's natural length, {length:.4g} m (the "
                             "loop's length in the deployed net; or set closing.length)")
     return Line(nodes, True, materials[c.material].young_modulus * math.pi * c.radius ** 2,
-                float(length), c.rate, c.trigger, c.delay, c.lock_length)
+                float(length), c.rate, c.trigger, c.delay, c.lock_length, c.actuator)
 
 
 def winch_line(s: Scenario, tether: Tether | None) -> Line | None:
@@ -328,11 +338,17 @@ def winch_line(s: Scenario, tether: Tether | None) -> Line | None:
         return None
     t = s.tether
     return Line(tether.winch_nodes, False, tether.winch_ea, tether.winch_length,
-                t.winch_rate, t.winch_trigger, t.winch_delay, t.lock_length())
+                t.winch_rate, t.winch_trigger, t.winch_delay, t.lock_length(), t.winch_actuator)
 
 
-def line_arrays(lines: list[Line], closing: int, closing_length: float) -> dict:
-    """The System's ``line_*`` arrays of ``lines`` and its ``closing_*`` fields."""
+def line_arrays(lines: list[Line], closing: int, closing_length: float,
+                winch_at: int) -> dict:
+    """The System's ``line_*`` arrays of ``lines`` and its ``closing_*`` fields; the actuated
+    winches' blocks follow one another in the state from ``winch_at``."""
+    actuated = np.array([x.actuator.actuated() for x in lines], bool)
+    block = np.full(len(lines), -1, np.int64)
+    block[actuated] = winch_at + WINCH_BLOCK * np.arange(actuated.sum(), dtype=np.int64)
+    a = [x.actuator for x in lines]
     return {"line_start": np.concatenate([[0], np.cumsum([len(x.nodes) for x in lines])
                                           ]).astype(np.int64),
             "line_node": np.concatenate([x.nodes for x in lines] + [np.zeros(0)]).astype(
@@ -345,6 +361,13 @@ def line_arrays(lines: list[Line], closing: int, closing_length: float) -> dict:
                                      np.int64),
             "line_delay": np.array([x.delay for x in lines], float),
             "line_lock": np.array([x.lock for x in lines], float),
+            "line_block": block,
+            "line_time_constant": np.array([x.time_constant for x in a], float),
+            "line_control": np.array([lines_kernel.CONTROLS[x.control] for x in a], np.int64),
+            "line_tension": np.array([x.tension for x in a], float),
+            "line_gain": np.array([x.gain for x in a], float),
+            "line_max_rate": np.array([x.max_rate for x in a], float),
+            "line_max_force": np.array([x.max_force for x in a], float),
             "closing_line": int(closing), "closing_length": float(closing_length)}
 
 

@@ -26,7 +26,8 @@ is the splitting
   (:func:`contact_step_limit`) to ``h (omega + c / m) <= contact_resolution`` (default 0.25:
   an impact's half period in about 13 steps; its restitution within 2 % at 0.5 to 3 m/s,
   0.4 % at 0.1, against 7 % at 0.5, the error falling as ``h^2``). The energies' rates are
-  integrated by the trapezoidal rule.
+  integrated by the trapezoidal rule, and the actuated winches' blocks (lines.py) by Heun's
+  method (:func:`step_winches`).
 * ``F`` each node-debris contact's friction as an impulse, implicit (below).
 * ``D`` the threads' damping ``beta k`` alone, at fixed positions, by Runge-Kutta-Chebyshev
   (rkc.py, as for ``dopri5-rkc``), one sub-flow over the whole step after it; a thread
@@ -70,7 +71,7 @@ from ..layout import (ACCEPTED, BODY_ANGULAR_VELOCITY, BODY_CENTER, BODY_ORIENTA
                       BODY_VELOCITY, CLOCK_PREVIOUS, CLOCK_TIME, DONE, ENERGY_CONTACT_DISSIPATED,
                       ENERGY_COUNT, ENERGY_EXTERNAL_WORK, FAIL_OTHER, FAIL_TIME, FAIL_VALUE,
                       FAIL_WHERE, INT_PAIR_COUNT, LOG_FULL, NOT_FINITE, OK, PAUSED, RHS_EVALUATIONS,
-                      bristle_offset, energy_offset, slot_index, velocity_offset)
+                      WINCH_BLOCK, bristle_offset, energy_offset, slot_index, velocity_offset)
 from ..rhs import rhs
 from ..state import NET_PARTS
 from .common import (bounded_step, contacts_possible, land, log_full, settle_contacts,
@@ -411,6 +412,22 @@ def correct_bodies(y_new, y_cur, f, f_new, h, system):
 
 
 @kernel
+def step_winches(predict, y_new, y_cur, f, f_new, h, system):
+    """The actuated winches' blocks (``System.line_block``) by Heun's method: the predicted
+    ``y_n + h f_n``, then ``y_n + h/2 (f_n + f_(n+1))`` (second order; stable for ``h <
+    2 tau``)."""
+    for line in range(system.line_block.shape[0]):
+        b = system.line_block[line]
+        if b < 0:
+            continue
+        for c in range(b, b + WINCH_BLOCK):
+            if predict:
+                y_new[c] = y_cur[c] + h * f[c]
+            else:
+                y_new[c] = y_cur[c] + 0.5 * h * (f[c] + f_new[c])
+
+
+@kernel
 def _settle(y, y_cur, f_start, f_cur):
     """Leave the state in ``y`` and its rates in ``f_start`` (``st.k[0]``) where the stepper
     kept them in its other buffers (it swaps them at every step instead of copying)."""
@@ -455,6 +472,7 @@ def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, shap
         run_verlet(parallel, True, y_new, y_cur, f, f_new, h, n)
         if system.body_count > 0:
             predict_bodies(y_new, y_cur, f, h, system)
+        step_winches(True, y_new, y_cur, f, f_new, h, system)
         rhs(t_new, y_new, f_new, system, mem, work, True, split, parallel, shaped)
         st.counters[RHS_EVALUATIONS] += 1
         status = settle_contacts(t_new, t, y_new, f_new, system, mem, work, st, True, split,
@@ -465,6 +483,7 @@ def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, shap
         run_verlet(parallel, False, y_new, y_cur, f, f_new, h, n)
         if system.body_count > 0:
             correct_bodies(y_new, y_cur, f, f_new, h, system)
+        step_winches(False, y_new, y_cur, f, f_new, h, system)
         for c in range(energy_at, energy_at + ENERGY_COUNT):
             y_new[c] += 0.5 * h * (f[c] + f_new[c])
         # F, then D
