@@ -108,6 +108,18 @@ def test_thread_segments_is_checked():
                        "applied_forces": [{"node": 17, "force": [1.0, 0.0, 0.0]}]})
 
 
+def test_a_chained_net_defaults_to_the_split_damping_method():
+    """A chained net that names no method gets dopri5-rkc (docs/integrators.md, "Chained
+    nets"); one that names a method keeps it, and the paper's net keeps dopri5. The scenario
+    written back names the method, so that it loads the same."""
+    chained = load_scenario("capture", {"net.thread_segments": 2})
+    assert chained.integrator.method == "dopri5-rkc"
+    assert load_scenario(chained.to_dict()).integrator.method == "dopri5-rkc"
+    assert load_scenario("capture", {"net.thread_segments": 2,
+                                     "integrator.method": "dopri5"}).integrator.method == "dopri5"
+    assert load_scenario("capture").integrator.method == "dopri5"
+
+
 def test_a_pull_travels_along_a_chain_at_the_bar_wave_speed(tmp_path):
     """One slack-free Kevlar thread of 3 m as a chain of 300 segments, pulled at one end by a
     constant force: the tension front (where a node reaches half the pulled end's speed)

@@ -1010,12 +1010,26 @@ def _migrate_options(data: dict) -> None:
         table[name] = integrator.pop(name)
 
 
+# the default integrator.method of a net whose threads are chains (net.thread_segments > 1):
+# as accurate as dopri5 in the events, energies and the spread of a capture, and 3x (n = 2) to
+# 5x (n = 3) faster on the paper's (docs/integrators.md, "Chained nets")
+CHAINED_NET_METHOD = "dopri5-rkc"
+
+
 def from_dict(data: dict, overrides: dict[str, Any] | None = None) -> Scenario:
-    """Build and validate a scenario from a TOML-like dictionary plus dotted overrides."""
+    """Build and validate a scenario from a TOML-like dictionary plus dotted overrides. A
+    scenario that names no ``integrator.method`` gets ``dopri5``, or
+    :data:`CHAINED_NET_METHOD` where ``net.thread_segments > 1``."""
     data = copy.deepcopy(data)
     _migrate_options(data)
     for key, value in (overrides or {}).items():
         _set_path(data, migrate_key(key), value)
+    segments = data.get("net", {}).get("thread_segments", 1) if isinstance(
+        data.get("net"), dict) else 1
+    integrator = data.setdefault("integrator", {})
+    if (isinstance(segments, int) and segments > 1 and isinstance(integrator, dict)
+            and "method" not in integrator):
+        integrator["method"] = CHAINED_NET_METHOD
     return validate(_build(Scenario, data))
 
 
