@@ -74,6 +74,10 @@ def test_tether_input_is_checked():
         load_scenario({"name": "x", "tether": {
             "enabled": True, "length": 20.0, "winch_lock_length": 3.0,
             "winch_actuator": {"time_constant": 0.1, "control": "tension"}}})
+    with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].force = \[1.0, 2.0, 0.0\] "
+                                            r"is not allowed with frame = 'tether'"):
+        load_scenario({"name": "x", "tether": {"enabled": True},
+                       "chaser": {"thrust": [{"force": [1.0, 2.0, 0.0], "frame": "tether"}]}})
     with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].end"):
         load_scenario({"name": "x", "tether": {"enabled": True},
                        "chaser": {"thrust": [{"force": [1, 0, 0], "start": 2.0, "end": 1.0}]}})
@@ -135,6 +139,42 @@ def test_the_chasers_thrust_is_the_systems_impulse(tmp_path):
     assert np.max(np.abs(p[-1] - p[0] - force * 1.5)) < 1e-12 * np.linalg.norm(force * 1.5)
     assert r.summary["momentum_drift"] is None  # an external force acts
     assert r.summary["energy_balance_error"] < 1e-4
+
+
+def test_thrust_in_the_chasers_own_frame(tmp_path):
+    """Thrust along the tether (``frame = "tether"``): on the symmetric tethered deployment, whose
+    tether hangs straight along +Z, 3 N along the tether from 0.5 s to 2 s is 3 N along +Z (the
+    momenta of the two runs within 1e-9 of the impulse); with the chaser 4 m off the axis the
+    momentum grows by the integral of 3 N along the tether's first segment (the trapezoidal
+    rule over the samples, to 1e-3); given as an acceleration (``acceleration = true``), the
+    impulse is the chaser node's mass times it, to 1e-12."""
+    def run(thrust, position=None, name="run"):
+        chaser = {"mass": 50.0, "thrust": [{"start": 0.5, "end": 2.0, **thrust}]}
+        if position is not None:
+            chaser["position"] = position
+        s = _tethered({"length": 8.0, "segments": 4, "attach": "bridle"}, chaser,
+                      output={"interval": 0.01})
+        model = assemble(s)
+        return model, runner.run_model(model, tmp_path / name)
+
+    _, along = run({"force": [3.0, 0.0, 0.0], "frame": "tether"}, name="along")
+    _, world = run({"force": [0.0, 0.0, 3.0]}, name="world")
+    assert np.max(np.abs(along.momentum - world.momentum)) < 1e-9 * 4.5
+    model, tilted = run({"force": [3.0, 0.0, 0.0], "frame": "tether"}, [4.0, 0.0, 5.0], "tilted")
+    chaser, first = model.system.force_node[0], model.system.force_from[0]
+    x = tilted.node_position
+    u = x[:, chaser] - x[:, first]
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    on = (tilted.time >= 0.5) & (tilted.time <= 2.0)
+    impulse = np.trapezoid(3.0 * u[on], tilted.time[on], axis=0)
+    assert abs(u[on][0, 0]) > 0.3  # tilted
+    p = tilted.momentum
+    assert np.allclose(p[on][-1] - p[on][0], impulse, atol=1e-3 * 4.5)
+    model, pushed = run({"force": [0.0, 0.0, 0.2], "acceleration": True}, name="accel")
+    mass = model.net.node_mass[model.system.force_node[0]]
+    assert mass > 50.0  # the chaser's own mass and its share of the tether
+    assert pushed.momentum[-1, 2] - pushed.momentum[0, 2] == pytest.approx(mass * 0.2 * 1.5,
+                                                                          rel=1e-12)
 
 
 @pytest.mark.slow

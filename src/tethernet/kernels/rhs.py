@@ -8,6 +8,8 @@ node-debris contact and self-contact (contact.py).
 ``mem``.
 """
 
+import math
+
 from . import kernel
 
 from .bodies import free_body_rates
@@ -24,8 +26,9 @@ from .threads import thread_forces, thread_forces_parallel
 @kernel
 def external_forces(t, pos, vel, system, force):
     """Add gravity ``m g``, the orbit's ``m a`` (``orbit.hill_acceleration``, where
-    ``system.mean_motion`` is not 0) and the applied forces active at ``t``; return their power
-    (W)."""
+    ``system.mean_motion`` is not 0) and the applied forces active at ``t``, each in the world
+    frame or, where ``system.force_from[a] = j >= 0``, its first component along ``x_i - x_j``
+    (the chaser's thrust along its tether); return their power (W)."""
     gx, gy, gz = system.gravity[0], system.gravity[1], system.gravity[2]
     power = 0.0
     pos_count = pos.shape[0]
@@ -53,6 +56,12 @@ def external_forces(t, pos, vel, system, force):
             fx = system.force_value[a, 0] + system.force_rate[a, 0] * dt
             fy = system.force_value[a, 1] + system.force_rate[a, 1] * dt
             fz = system.force_value[a, 2] + system.force_rate[a, 2] * dt
+            j = system.force_from[a]
+            if j >= 0:  # the first component along x_i - x_j (the chaser's own frame)
+                ux, uy, uz = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2]
+                d = math.sqrt(ux * ux + uy * uy + uz * uz)
+                along = fx / d if d > 0.0 else 0.0
+                fx, fy, fz = along * ux, along * uy, along * uz
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] += fz

@@ -43,6 +43,7 @@ class System(NamedTuple):
     force_rate: np.ndarray           # (M, 3) N/s
     force_start: np.ndarray          # (M,) s
     force_end: np.ndarray            # (M,) s
+    force_from: np.ndarray           # (M,) int: -1, world frame; j: force[0] along x_i - x_j
     debris_type: np.ndarray          # (D,) int
     debris_center: np.ndarray        # (D, 3) m
     debris_axis: np.ndarray          # (D, 3) unit

@@ -208,17 +208,29 @@ class ForceLaw:
 
 
 @dataclass(frozen=True)
+class ThrustLaw(ForceLaw):
+    """The chaser's thrust on the law of :class:`ForceLaw`, in the world ``frame`` or in the
+    chaser's own (``"tether"``: ``force = [F, 0, 0]``, ``F`` along the tether, from its first
+    node to the chaser, so that ``F > 0`` pulls away from the net; the chaser's attitude held
+    along it); with ``acceleration = true`` the law gives the chaser's acceleration (m/s^2,
+    ``rate`` m/s^3), times the chaser node's mass (its own and its share of the tether)."""
+
+    frame: Literal["world", "tether"] = "world"
+    acceleration: bool = False
+
+
+@dataclass(frozen=True)
 class ChaserConfig:
     """The chaser (docs/model.md §14.7), with ``tether.enabled``: a point mass of ``mass`` kg
     whose contact sphere is that of its mass in ``material``, at ``position`` (m; unset:
     ``tether.length / 2`` above the tether's attachment) moving at ``velocity`` (m/s), pushed by
-    ``thrust``."""
+    ``thrust`` (:class:`ThrustLaw`)."""
 
     mass: float = field(default=500.0, metadata=POSITIVE)  # kg
     material: str = "aluminium"
     position: list[float] | None = None  # m
     velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s
-    thrust: list[ForceLaw] = field(default_factory=list)
+    thrust: list[ThrustLaw] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -727,6 +739,11 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
     for k, f in enumerate(c.thrust):
         _vector(f"chaser.thrust[{k}].force", f.force)
         _vector(f"chaser.thrust[{k}].rate", f.rate)
+        for name in ("force", "rate"):
+            if f.frame == "tether" and any(getattr(f, name)[1:]):
+                raise ScenarioError(f"chaser.thrust[{k}].{name} = {getattr(f, name)!r} is not "
+                                    "allowed with frame = 'tether': expected [F, 0, 0], F along "
+                                    "the tether from its first node to the chaser")
         if f.end <= f.start:
             raise ScenarioError(f"chaser.thrust[{k}].end = {f.end} is not allowed: expected a "
                                 f"time > start ({f.start})")

@@ -204,9 +204,12 @@ def assemble(s: Scenario, net: Net | None = None,
     closing_arrays = line_arrays(lines, 0 if closing is not None else -1,
                                  s.closing.mouth_length(), bodies_at + BODY_BLOCK * len(free))
     winches = [x for x in lines if x.actuator.actuated()]
-    # the applied forces, then the chaser's thrust
-    forces = [(f.node - 1, f) for f in s.applied_forces] + (
-        [(tether.chaser, f) for f in s.chaser.thrust] if tether is not None else [])
+    # the applied forces, then the chaser's thrust: (node, law, the node it points from or -1
+    # for the world frame, the factor of the law: 1, or the node's mass for an acceleration)
+    forces = [(f.node - 1, f, -1, 1.0) for f in s.applied_forces] + (
+        [(tether.chaser, f, int(tether.winch_nodes[1]) if f.frame == "tether" else -1,
+          float(net.node_mass[tether.chaser]) if f.acceleration else 1.0)
+         for f in s.chaser.thrust] if tether is not None else [])
     m_forces = len(forces)
 
     # self-contact candidates: pairs within (1 + skin)(R_i + R_j), refreshed as nodes move
@@ -227,11 +230,14 @@ def assemble(s: Scenario, net: Net | None = None,
         gravity=np.asarray(s.environment.gravity, dtype=float),
         mean_motion=float(s.orbit.rate()), orbit_origin=np.asarray(s.orbit.origin, dtype=float),
         orbit_axes=hill_axes(s.orbit),
-        force_node=np.array([i for i, _ in forces], dtype=np.int64),
-        force_value=np.array([f.force for _, f in forces], dtype=float).reshape(m_forces, 3),
-        force_rate=np.array([f.rate for _, f in forces], dtype=float).reshape(m_forces, 3),
-        force_start=np.array([f.start for _, f in forces], dtype=float),
-        force_end=np.array([f.end for _, f in forces], dtype=float),
+        force_node=np.array([i for i, *_ in forces], dtype=np.int64),
+        force_value=np.array([np.multiply(f.force, m) for _, f, _, m in forces],
+                             dtype=float).reshape(m_forces, 3),
+        force_rate=np.array([np.multiply(f.rate, m) for _, f, _, m in forces],
+                            dtype=float).reshape(m_forces, 3),
+        force_start=np.array([f.start for _, f, *_ in forces], dtype=float),
+        force_end=np.array([f.end for _, f, *_ in forces], dtype=float),
+        force_from=np.array([j for _, _, j, _ in forces], dtype=np.int64),
         **shaped, debris_slot_offset=d_offset, debris_slot_count=d_slots,
         debris_motion=d_motion, debris_block=d_block, debris_mass=d_mass, debris_inertia=d_inertia,
         debris_inverse_inertia=np.linalg.inv(d_inertia), debris_velocity=d_velocity,
@@ -281,7 +287,7 @@ def assemble(s: Scenario, net: Net | None = None,
     atol = np.full(size, s.integrator.atol)
     atol[bristle_at: energy_at] = s.integrator.bristle_atol
     atol[energy_at: energy_at + ENERGY_COUNT] = s.integrator.energy_atol
-    law_times = ([t for _, f in forces for t in (f.start, f.end)]
+    law_times = ([t for _, f, *_ in forces for t in (f.start, f.end)]
                  + [t for x in lines for t in x.law_times()])
     stops, is_sample, is_break = output_times(s, law_times)
     return Model(s, net, system, y0, atol, stops, is_sample, is_break)
