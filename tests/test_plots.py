@@ -50,7 +50,7 @@ def assert_png(path):
     assert path.read_bytes()[:8] == PNG_MAGIC
 
 
-@pytest.mark.parametrize("name", sorted(plots.FIGURES))
+@pytest.mark.parametrize("name", sorted(set(plots.FIGURES) - set(plots.LINE_FIGURES)))
 def test_every_figure_writes_a_png_from_partial_reads(capture, tmp_path, name):
     path = plots.make_figure(name, Guarded(capture.path), tmp_path / "sub" / f"{name}.png")
     assert path == tmp_path / "sub" / f"{name}.png"
@@ -60,7 +60,23 @@ def test_every_figure_writes_a_png_from_partial_reads(capture, tmp_path, name):
 def test_figure_names_match_the_paper():
     assert set(plots.FIGURES) == {"snapshots", "symmetric-groups", "thread-force",
                                   "contact-forces", "impact-zoom", "contact-count",
-                                  "friction", "energy"}
+                                  "friction", "energy", "lines"}
+
+
+def test_the_lines_figure(capture, tmp_path):
+    """A run with a drawstring and a tether gets the lines' figure among its standard ones,
+    drawn from partial reads; a run without lines is refused with the reason."""
+    r = tethernet.run("capture-tow", overrides={"duration": 0.3, "output.interval": 0.01},
+                      out=tmp_path / "tow")
+    assert_png(plots.make_figure("lines", Guarded(r.path), tmp_path / "lines.png",
+                                 window=(0.0, 0.2)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        paths = plots.standard_figures(r, tmp_path / "std")
+    assert [p.name for p in paths] == ["snapshots.png", "contact-count.png", "energy.png",
+                                       "lines.png"]
+    with pytest.raises(ValueError, match="no lines to show"):
+        plots.make_figure("lines", capture, tmp_path / "x.png")
 
 
 def test_standard_figures(deployment, capture, tmp_path):
@@ -118,6 +134,7 @@ def test_bad_node_numbers(capture, tmp_path, name, bad):
 @pytest.mark.parametrize("name, nodes, kw, match", [
     ("friction", [15, 16], {}, "one node"),
     ("energy", [15], {}, "no nodes"),
+    ("lines", [15], {}, "no nodes"),
     ("contact-count", [15], {}, "no nodes"),
     ("impact-zoom", [37], {}, "never touches"),  # corner mass: no contact before 1.95 s
     ("friction", [37], {}, "never touches"),

@@ -24,6 +24,8 @@ ANIMATION = "capture.gif"
 #: energy balance
 DEPLOYMENT_FIGURES = ("snapshots", "symmetric-groups", "thread-force")
 CAPTURE_FIGURES = ("snapshots", "contact-count", "energy")
+#: and, beside those, where a run has a drawstring or a tether (docs/model.md §14.6-14.7)
+LINE_FIGURES = ("lines",)
 
 
 class RunFolderError(RuntimeError):
@@ -34,7 +36,8 @@ class RunFolderError(RuntimeError):
 def _previous_run_files(folder: Path) -> list[Path]:
     """What ``tethernet run`` leaves in ``folder``: the results, figures and animation."""
     names = ["results.h5", ANIMATION, *(f"{n}.png" for n in {*DEPLOYMENT_FIGURES,
-                                                              *CAPTURE_FIGURES})]
+                                                              *CAPTURE_FIGURES,
+                                                              *LINE_FIGURES})]
     return [folder / name for name in names if (folder / name).is_file()]
 
 

@@ -15,15 +15,17 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from ..rundir import CAPTURE_FIGURES, DEPLOYMENT_FIGURES
+from ..rundir import CAPTURE_FIGURES, DEPLOYMENT_FIGURES, LINE_FIGURES
 from .capture import contact_count, contact_forces, friction, impact_zoom
 from .deployment import symmetric_groups, thread_force
 from .energy import energy
+from .lines import line_names, lines
 from .snapshots import snapshots
 
 #: figure name -> function (paper figure): snapshots (Fig. 5, 8), symmetric-groups (Fig. 6),
 #: thread-force (Fig. 7), contact-forces (Fig. 11), impact-zoom (Fig. 12), contact-count
-#: (Fig. 13), friction (Fig. 14), energy (work-energy balance)
+#: (Fig. 13), friction (Fig. 14), energy (work-energy balance), lines (the drawstring's and the
+#: tether winch's length and tension)
 FIGURES = {
     "snapshots": snapshots,
     "symmetric-groups": symmetric_groups,
@@ -33,6 +35,7 @@ FIGURES = {
     "contact-count": contact_count,
     "friction": friction,
     "energy": energy,
+    "lines": lines,
 }
 
 #: what :func:`standard_figures` writes for a run without debris and with debris
@@ -77,7 +80,8 @@ def standard_figures(results, out_dir) -> list[Path]:
 
     A run without debris (deployment) gets :data:`DEPLOYMENT_FIGURES` (paper Fig. 5, 6, 7),
     one with debris (capture) :data:`CAPTURE_FIGURES` (Fig. 8, 13 and the energy balance
-    with the capture events). A figure that cannot be drawn (e.g. a run stopped before its
+    with the capture events); one with a drawstring or a tether also :data:`LINE_FIGURES`
+    (the lines' length and tension). A figure that cannot be drawn (e.g. a run stopped before its
     first sample) is skipped with a warning, so a finished run is never lost to a plot.
 
     Parameters
@@ -93,6 +97,8 @@ def standard_figures(results, out_dir) -> list[Path]:
         The files written.
     """
     names = CAPTURE_FIGURES if results.scenario.debris else DEPLOYMENT_FIGURES
+    if line_names(results.scenario):
+        names += LINE_FIGURES
     paths = []
     for name in names:
         try:
@@ -102,5 +108,5 @@ def standard_figures(results, out_dir) -> list[Path]:
     return paths
 
 
-__all__ = ["CAPTURE_FIGURES", "DEPLOYMENT_FIGURES", "FIGURES", "make_figure",
+__all__ = ["CAPTURE_FIGURES", "DEPLOYMENT_FIGURES", "FIGURES", "LINE_FIGURES", "make_figure",
            "standard_figures"]
