@@ -113,7 +113,7 @@ def test_large_net_beta_is_reproducible():
 
 
 def test_parallel_run_loaded_from_the_cache(tmp_path):
-    """capture-large (integrator.parallel, 12 964 threads: the parallel loops) for 0.01 s in
+    """capture-large (integrator.parallel = true, 12 964 threads: the parallel loops) for 0.01 s in
     two processes, the second loading every kernel from the cache: both complete with the
     same steps (loaded parallel code needs numba's thread pool started by hand; without it
     the second process crashed)."""
@@ -124,8 +124,40 @@ def test_parallel_run_loaded_from_the_cache(tmp_path):
     for k in range(2):
         out = tmp_path / f"run{k}"
         p = subprocess.run([sys.executable, "-m", "tethernet", "run", "capture-large", "-q",
-                            "--no-figures", "--set", "duration=0.01", "--out", str(out)],
+                            "--no-figures", "--set", "duration=0.01", "--set",
+                            "integrator.parallel=true", "--out", str(out)],
                            capture_output=True, text=True, timeout=900)
         assert p.returncode == 0, p.stderr
-        steps.append(tethernet.load(out / "results.h5").summary["steps_accepted"])
+        summary = tethernet.load(out / "results.h5").summary
+        assert summary["parallel"] is True
+        steps.append(summary["steps_accepted"])
     assert steps[0] == steps[1] > 0
+
+
+@pytest.mark.parametrize("cores, used", [(2, False), (3, False), (4, True), (16, True)])
+def test_parallel_auto_uses_all_cores_from_four(monkeypatch, cores, used):
+    """``integrator.parallel = "auto"`` (capture-large's): all cores where the process may use
+    at least 4 (on 2 the parallel path gained nothing idle and lost badly busy); true and false
+    force it; a net below the threads' threshold is serial whatever the setting."""
+    from tethernet.model import system
+
+    monkeypatch.setattr(system, "usable_cores", lambda: cores)
+    s = tethernet.load_scenario("capture-large")
+    assert s.integrator.parallel == "auto"
+    assert bool(assemble(s).system.parallel_threads) is used
+    for forced in (True, False):
+        forced_s = tethernet.load_scenario("capture-large", {"integrator.parallel": forced})
+        assert bool(assemble(forced_s).system.parallel_threads) is forced
+    small = tethernet.load_scenario("capture", {"integrator.parallel": "auto"})
+    assert not assemble(small).system.parallel_threads
+
+
+def test_usable_cores_are_the_affinity_within_numbas_threads():
+    import os
+
+    import numba
+
+    from tethernet.model.system import usable_cores
+
+    assert 1 <= usable_cores() <= min(len(os.sched_getaffinity(0)),
+                                      numba.config.NUMBA_NUM_THREADS)

@@ -187,7 +187,7 @@ def energy_total(energy: np.ndarray) -> np.ndarray:
 
 SUMMARY_KEYS = ("simulated_time_s", "wall_time_s", "compile_time_s", "steps_accepted",
                 "steps_rejected", "rhs_evaluations", "damping_evaluations", "thread_snaps",
-                "onset_retries", "time_step_s", "momentum_drift",
+                "onset_retries", "time_step_s", "parallel", "momentum_drift",
                 "energy_balance_error", "max_simultaneous_contacts", "contact_count")
 
 
@@ -304,7 +304,10 @@ class Results:
                "message": message}
         for k in SUMMARY_KEYS:
             v = self.attrs.get(k)
-            out[k] = _float_or_none(v) if not isinstance(v, (np.integer, int)) else int(v)
+            if isinstance(v, (bool, np.bool_)):
+                out[k] = bool(v)
+            else:
+                out[k] = _float_or_none(v) if not isinstance(v, (np.integer, int)) else int(v)
         out["events"] = self.events
         return out
 

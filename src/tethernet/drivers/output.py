@@ -123,6 +123,8 @@ def summary_attrs(model: Model, st, mem, wall: float) -> dict[str, Any]:
             "thread_snaps": int(st.counters[layout.THREAD_SNAPS]),
             # the semi-implicit method's fixed step (before the contacts cut it); nan otherwise
             "time_step_s": st.settings.time_step if st.settings.time_step > 0.0 else math.nan,
+            # whether the net's passes ran on all cores (integrator.parallel, "auto" resolved)
+            "parallel": bool(model.system.parallel_threads),
             "event_first_contact": float(mem.events[layout.EVENT_FIRST_CONTACT]),
             "event_closure": float(mem.events[layout.EVENT_CLOSURE]),
             "event_reopen": float(mem.events[layout.EVENT_REOPEN]),

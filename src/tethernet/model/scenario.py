@@ -405,8 +405,9 @@ class IntegratorConfig:
     norm: Literal["max", "rms"] = _option("dopri5", "max")
     # thread forces, the damping sub-flow's stages and velocity Verlet's passes on all cores
     # (numba threads) for nets of 8000 threads or more; off by default: on a machine whose
-    # cores are busy with other work it runs ten times slower
-    parallel: bool = False
+    # cores are busy with other work it runs ten times slower; "auto": on where the process
+    # may use at least 4 cores (model/system.py: uses_all_cores; on 2 it gained nothing)
+    parallel: bool | Literal["auto"] = False
     # a contact's bristle deflection: tolerance bristle_rtol mu_s F_n / k_t, at least bristle_atol
     bristle_atol: float = field(default=1e-13, metadata=POSITIVE)  # m
     bristle_rtol: float = field(default=1e-4, metadata=NON_NEGATIVE)

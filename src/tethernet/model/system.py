@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
@@ -54,6 +55,28 @@ def _unit(v) -> np.ndarray:
 # idle cores, a whole right-hand side: 81 x 81 net, 12 964 threads, 165 -> 136 us; 41 x 41,
 # 3 284 threads, 39.8 -> 40.3 us; 21 x 21 slower)
 PARALLEL_THREADS_MIN = 8000
+# integrator.parallel = "auto" uses all cores only where the process may use this many: on 2
+# cores (2026-12-17, AMD EPYC, capture-large's first 0.4 s) the parallel path took 0.99 of the
+# serial time idle, and about 4 times it with the other core busy (docs/integrators.md)
+PARALLEL_CORES_MIN = 4
+
+
+def usable_cores() -> int:
+    """The cores this process may run its numba threads on: its CPU affinity, at most
+    numba's thread count."""
+    import numba
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
+        os.cpu_count() or 1)
+    return min(cores, numba.config.NUMBA_NUM_THREADS)
+
+
+def uses_all_cores(parallel: bool | str) -> bool:
+    """``integrator.parallel``: ``True``, ``False``, or ``"auto"``: True where
+    :func:`usable_cores` is at least :data:`PARALLEL_CORES_MIN`."""
+    if parallel == "auto":
+        return usable_cores() >= PARALLEL_CORES_MIN
+    return bool(parallel)
 
 
 def hill_axes(orbit: OrbitConfig) -> np.ndarray:
@@ -224,7 +247,7 @@ def assemble(s: Scenario, net: Net | None = None,
         thread_i=net.thread_i.astype(np.uint32), thread_j=net.thread_j.astype(np.uint32),
         thread_rest_length=net.thread_rest_length.copy(),
         thread_stiffness=net.thread_stiffness.copy(), beta=float(beta),
-        parallel_threads=int(s.integrator.parallel
+        parallel_threads=int(uses_all_cores(s.integrator.parallel)
                              and len(net.thread_i) >= PARALLEL_THREADS_MIN),
         **net_parts(n, net.thread_i, net.thread_j),
         gravity=np.asarray(s.environment.gravity, dtype=float),
