@@ -136,20 +136,32 @@ def test_parallel_run_loaded_from_the_cache(tmp_path):
 
 @pytest.mark.parametrize("cores, used", [(2, False), (3, False), (4, True), (16, True)])
 def test_parallel_auto_uses_all_cores_from_four(monkeypatch, cores, used):
-    """``integrator.parallel = "auto"`` (capture-large's): all cores where the process may use
-    at least 4 (on 2 the parallel path gained nothing idle and lost badly busy); true and false
-    force it; a net below the threads' threshold is serial whatever the setting."""
+    """``integrator.parallel = "auto"``: all cores where the process may use at least 4 (on 2
+    the parallel path gained nothing idle and lost badly busy); true and false force it."""
     from tethernet.model import system
 
     monkeypatch.setattr(system, "usable_cores", lambda: cores)
-    s = tethernet.load_scenario("capture-large")
+    assert system.uses_all_cores("auto") is used
+    assert system.uses_all_cores(True) is True and system.uses_all_cores(False) is False
+
+
+def test_the_parallel_setting_reaches_the_assembled_net(monkeypatch):
+    """capture-large's ``"auto"`` on 8 cores and on 2, and ``true``, in the assembled System
+    (``net.beta`` given, so that the 81 x 81 net's eigensolve is skipped); a net below the
+    threads' threshold is serial whatever the setting."""
+    from tethernet.model import system
+
+    quick = {"net.beta": 1e-4}
+    s = tethernet.load_scenario("capture-large", quick)
     assert s.integrator.parallel == "auto"
-    assert bool(assemble(s).system.parallel_threads) is used
-    for forced in (True, False):
-        forced_s = tethernet.load_scenario("capture-large", {"integrator.parallel": forced})
-        assert bool(assemble(forced_s).system.parallel_threads) is forced
-    small = tethernet.load_scenario("capture", {"integrator.parallel": "auto"})
-    assert not assemble(small).system.parallel_threads
+    monkeypatch.setattr(system, "usable_cores", lambda: 8)
+    assert assemble(s).system.parallel_threads == 1
+    monkeypatch.setattr(system, "usable_cores", lambda: 2)
+    assert assemble(s).system.parallel_threads == 0
+    forced = tethernet.load_scenario("capture-large", {**quick, "integrator.parallel": True})
+    assert assemble(forced).system.parallel_threads == 1
+    small = tethernet.load_scenario("capture", {"integrator.parallel": True})
+    assert assemble(small).system.parallel_threads == 0
 
 
 def test_usable_cores_are_the_affinity_within_numbas_threads():
