@@ -139,3 +139,27 @@ def paper_net():
 
     s = load_scenario("deployment")
     return build_net(s.net, s.material_table())
+
+
+@pytest.fixture
+def system_angular_momentum():
+    """``h(results, model) -> (h, c_s)``: the angular momentum (K, 3) of every node and of the
+    first debris, a free body, about the system's centre of mass ``c_s`` (K, 3) at each sample,
+    ``sum m (x - c_s) x v + M (c - c_s) x V + R I omega`` (docs/model.md §14.3)."""
+    from tethernet.model.rigid import rotation_matrix
+
+    def h(r, model):
+        m, big = model.net.node_mass, model.system.debris_mass[0]
+        inertia = model.system.debris_inertia[0]
+        x, v = r.node_position, r.node_velocity
+        c, cv = r.body_position[:, 0], r.body_velocity[:, 0]
+        cs = (np.einsum("i,kij->kj", m, x) + big * c) / (m.sum() + big)
+        out = np.einsum("i,kij->kj", m, np.cross(x - cs[:, None], v)) + big * np.cross(c - cs,
+                                                                                       cv)
+        for k, q in enumerate(r.body_orientation[:, 0]):
+            turn = rotation_matrix(q)
+            out[k] += turn @ inertia @ turn.T @ r.body_angular_velocity[k, 0]
+        return out, cs
+
+    return h
+

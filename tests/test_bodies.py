@@ -357,22 +357,16 @@ def test_views_draw_the_moving_body(tmp_path):
     assert animate(r, tmp_path / "run.gif", fps=4, speed=1.0, dpi=30).stat().st_size > 0
 
 
-def test_capture_free_without_friction_keeps_angular_momentum(tmp_path):
+def test_capture_free_without_friction_keeps_angular_momentum(tmp_path,
+                                                              system_angular_momentum):
     """docs/model.md §14.3: without friction every contact force passes through the node's
     centre and the contact point, so the angular momentum about the system's centre of mass,
     sum m (x - c_s) x v + M (c - c_s) x V + R I omega, stays what it was (zero: the capture
     starts symmetric), to 1e-8 of sum m |(x - c_s) x v| at the start, over the whole capture."""
     r = tethernet.run("capture-free", {"contact.friction": "none"}, out=tmp_path)
     model = assemble(r.scenario)
-    m, big = model.net.node_mass, model.system.debris_mass[0]
-    inertia = model.system.debris_inertia[0]
+    h, cs = system_angular_momentum(r, model)
     x, v = r.node_position, r.node_velocity
-    c, cv = r.body_position[:, 0], r.body_velocity[:, 0]
-    cs = (np.einsum("i,kij->kj", m, x) + big * c) / (m.sum() + big)
-    h = np.einsum("i,kij->kj", m, np.cross(x - cs[:, None], v)) + big * np.cross(c - cs, cv)
-    for k, q in enumerate(r.body_orientation[:, 0]):
-        turn = rotation_matrix(q)
-        h[k] += turn @ inertia @ turn.T @ r.body_angular_velocity[k, 0]
-    scale = np.sum(m * np.linalg.norm(np.cross(x[0] - cs[0], v[0]), axis=1))
+    scale = np.sum(model.net.node_mass * np.linalg.norm(np.cross(x[0] - cs[0], v[0]), axis=1))
     assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-8 * scale
     assert r.events["first_contact"] is not None

@@ -178,7 +178,8 @@ def test_thrust_in_the_chasers_own_frame(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_tumbling_capture_carries_the_tether_round_and_keeps_the_angular_momentum(tmp_path):
+def test_a_tumbling_capture_carries_the_tether_round_and_keeps_the_angular_momentum(
+        tmp_path, system_angular_momentum):
     """``capture-tow`` without thrust and without friction, its free shell tumbling at 1 rad/s
     about X, across the tether: the net captures the shell and the drawstring closes it, and
     the tumbling shell carries net, bridle and tether round its centre (the bridle's apex more
@@ -188,26 +189,15 @@ def test_a_tumbling_capture_carries_the_tether_round_and_keeps_the_angular_momen
     chaser too, and the shell) about its centre of mass stays, to 1e-12 of its value, and the
     momentum to rounding. (With friction the nodes, points without rotation, do not take the
     friction's moment about their centres, and it moves by 4e-5 of its value.)"""
-    from tethernet.model.rigid import rotation_matrix
-
     r = tethernet.run("capture-tow", {"duration": 10.0, "chaser.thrust": [],
                                       "contact.friction": "none", "output.interval": 0.05,
                                       "debris.0.angular_velocity": [1.0, 0.0, 0.0]},
                       out=tmp_path)
-    model = assemble(r.scenario)
-    m, big = model.net.node_mass, model.system.debris_mass[0]
-    inertia = model.system.debris_inertia[0]
-    x, v = r.node_position, r.node_velocity
-    c, cv = r.body_position[:, 0], r.body_velocity[:, 0]
-    cs = (np.einsum("i,kij->kj", m, x) + big * c) / (m.sum() + big)
-    h = np.einsum("i,kij->kj", m, np.cross(x - cs[:, None], v)) + big * np.cross(c - cs, cv)
-    for k, q in enumerate(r.body_orientation[:, 0]):
-        turn = rotation_matrix(q)
-        h[k] += turn @ inertia @ turn.T @ r.body_angular_velocity[k, 0]
+    h, _ = system_angular_momentum(r, assemble(r.scenario))
     assert h[0, 0] > 100.0  # the shell's tumble, kg m^2/s
     assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-12 * np.linalg.norm(h[0])
     assert r.summary["momentum_drift"] < 1e-12
-    apex = x[:, -2] - c  # the bridle's apex (the chaser is the last node)
+    apex = r.node_position[:, -2] - r.body_position[:, 0]  # the bridle's apex (the chaser last)
     turned = np.unwrap(np.arctan2(apex[:, 2], apex[:, 1]))
     assert np.degrees(turned.max() - turned[0]) > 90.0
     assert r.events["mouth_closed"] is not None

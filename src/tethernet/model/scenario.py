@@ -1042,12 +1042,11 @@ def from_dict(data: dict, overrides: dict[str, Any] | None = None) -> Scenario:
     _migrate_options(data)
     for key, value in (overrides or {}).items():
         _set_path(data, migrate_key(key), value)
-    segments = data.get("net", {}).get("thread_segments", 1) if isinstance(
-        data.get("net"), dict) else 1
-    integrator = data.setdefault("integrator", {})
+    net, integrator = data.get("net"), data.get("integrator", {})
+    segments = net.get("thread_segments", 1) if isinstance(net, dict) else 1
     if (isinstance(segments, int) and segments > 1 and isinstance(integrator, dict)
             and "method" not in integrator):
-        integrator["method"] = CHAINED_NET_METHOD
+        data["integrator"] = {**integrator, "method": CHAINED_NET_METHOD}
     return validate(_build(Scenario, data))
 
 

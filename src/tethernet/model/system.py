@@ -7,6 +7,7 @@ import os
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
+import numba
 import numpy as np
 
 from ..kernels import bodies, geometry, laws
@@ -64,8 +65,6 @@ PARALLEL_CORES_MIN = 4
 def usable_cores() -> int:
     """The cores this process may run its numba threads on: its CPU affinity, at most
     numba's thread count."""
-    import numba
-
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
         os.cpu_count() or 1)
     return min(cores, numba.config.NUMBA_NUM_THREADS)
@@ -226,7 +225,6 @@ def assemble(s: Scenario, net: Net | None = None,
     lines = [x for x in (closing, winch_line(s, tether)) if x is not None]
     closing_arrays = line_arrays(lines, 0 if closing is not None else -1,
                                  s.closing.mouth_length(), bodies_at + BODY_BLOCK * len(free))
-    winches = [x for x in lines if x.actuator.actuated()]
     # the applied forces, then the chaser's thrust: (node, law, the node it points from or -1
     # for the world frame, the factor of the law: 1, or the node's mass for an acceleration)
     forces = [(f.node - 1, f, -1, 1.0) for f in s.applied_forces] + (
@@ -291,7 +289,8 @@ def assemble(s: Scenario, net: Net | None = None,
         pos, vel = tether_state(tether, s, pos, vel)
     if not allow_initial_contact:
         _check_initial_overlap(s, system, pos)
-    size = state_size(n, slots_per_node, len(free), len(winches))
+    size = state_size(n, slots_per_node, len(free),
+                      int(np.count_nonzero(closing_arrays["line_block"] >= 0)))
     bristle_at = bristle_offset.py_func(n)
     energy_at = energy_offset.py_func(n, slots_per_node)
     y0 = np.zeros(size)
