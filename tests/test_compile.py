@@ -1,9 +1,9 @@
 """The kernels' cache and the driver's pauses (issues 16 and 21): a fresh cache compiles once
-and is loaded after; an edited kernel source never loads a stale entry; nothing writable
-still runs; a run compiles its own method only; the stepper comes back to Python on a budget
-without changing a bit of what it computes; SIGINT and SIGTERM stop a run at once, keeping
-its samples; a tiny contact-event log never stalls a run; the state tuples reach the kernels
-by reference."""
+and is loaded after; an edited kernel source never loads a stale entry; processes that save at
+once never confuse their entries; nothing writable still runs; a run compiles its own method
+only; the stepper comes back to Python on a budget without changing a bit of what it computes;
+SIGINT and SIGTERM stop a run at once, keeping its samples; a tiny contact-event log never
+stalls a run; the state tuples reach the kernels by reference."""
 
 from __future__ import annotations
 
@@ -142,6 +142,35 @@ def test_no_writable_cache_still_runs(tmp_path):
     p = subprocess.run([sys.executable, "-m", "tethernet", "--version"], capture_output=True,
                        text=True, env={**os.environ, "PYTHONPATH": str(SRC), **env}, timeout=60)
     assert p.returncode == 0 and "tethernet" in p.stdout, p.stderr
+
+
+# a child process that saves `count` entries of one kernel's cache index, keys (tag, i)
+SAVE_ENTRIES = textwrap.dedent("""
+    import sys
+    from tethernet.kernels import _shared_cache_file_class
+    folder, tag, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
+    f = _shared_cache_file_class()(cache_path=folder, filename_base="k-1.py311", source_stamp="s")
+    for i in range(count):
+        f.save((tag, i), ("the code of", tag, i))
+""")
+
+
+def test_processes_that_save_entries_at_once_never_confuse_them(tmp_path):
+    """Two processes save 300 entries each into one kernel's cache index at the same time
+    (as a planned compile's or a campaign's workers do): every entry is in the index and
+    loads its own data. (numba's own index, in one such run, named another entry's data file
+    for 22 of the 537 entries it kept, and lost 63: ``kernels._shared_cache_file_class``.)"""
+    env = {**os.environ, "PYTHONPATH": str(SRC)}
+    children = [subprocess.Popen([sys.executable, "-c", SAVE_ENTRIES, str(tmp_path), tag, "300"],
+                                 env=env, stderr=subprocess.PIPE, text=True) for tag in "AB"]
+    for child in children:
+        assert child.wait(timeout=120) == 0, child.stderr.read()
+    from tethernet.kernels import _shared_cache_file_class
+    f = _shared_cache_file_class()(cache_path=str(tmp_path), filename_base="k-1.py311",
+                                   source_stamp="s")
+    index = f._load_index()
+    assert sorted(index) == sorted((tag, i) for tag in "AB" for i in range(300))
+    assert all(f.load(key) == ("the code of", *key) for key in index)
 
 
 @pytest.mark.slow

@@ -18,9 +18,11 @@ prunes the branch ``if x is None`` before typing), so a run compiles only its me
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import os
+import pickle
 import shutil
 import sys
 import tempfile
@@ -141,7 +143,60 @@ def _function_cache_class():
     class KernelFunctionCache(FunctionCache):
         _impl_class = KernelCacheImpl
 
+        def __init__(self, py_func):
+            super().__init__(py_func)
+            self._cache_file = _shared_cache_file_class()(
+                cache_path=self._cache_path, filename_base=self._impl.filename_base,
+                source_stamp=self._impl.locator.get_source_stamp())
+
     return KernelFunctionCache
+
+
+@functools.cache
+def _shared_cache_file_class():
+    """numba's index and data files of one kernel, safe for processes that save at once.
+
+    numba's own ``save`` reads the kernel's index, takes the first free number for the new
+    entry's data file (``<kernel>.<n>.nbc``) and writes the index back: two processes that
+    compile two signatures of one kernel at once (a planned compile's workers, a campaign's)
+    both take number n, and the index can then name, for one signature, the code compiled for
+    the other, which a later process links (an unresolved symbol: LLVM aborts) or runs.
+    Here a data file is named by the digest of its entry's key (the signature, the CPU, the
+    bytecode), written before the index names it, and the index is read, updated and written
+    under a lock on the cache folder (``fcntl.flock``; where there is none, an entry another
+    process saved at the same instant may be dropped from the index and compiled again, never
+    confused with another).
+    """
+    from numba.core.caching import IndexDataCacheFile
+
+    class SharedCacheFile(IndexDataCacheFile):
+        def save(self, key, data):
+            digest = hashlib.sha256(pickle.dumps(key, protocol=4)).hexdigest()[:20]
+            name = f"{self._index_name[:-len('.nbi')]}.{digest}.nbc"
+            self._save_data(name, data)
+            with _folder_lock(self._cache_path):
+                overloads = self._load_index()
+                overloads[key] = name
+                self._save_index(overloads)
+
+    return SharedCacheFile
+
+
+@contextlib.contextmanager
+def _folder_lock(folder: str):
+    """An exclusive lock on ``folder`` (its ``index.lock``) while the block runs, between the
+    processes of the machine; none where the platform has no ``fcntl``."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    with open(os.path.join(folder, "index.lock"), "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
 
 
 @functools.cache
