@@ -60,7 +60,8 @@ def _two_nodes(stretch=1e-3, v_rel=0.3, beta=5.5504e-4, k=2.1991e5, m=(0.01, 0.0
                                                 "integrator.method": "dopri5-rkc"})
     model = assemble(s)
     sys = model.system._replace(
-        node_count=2, node_mass=np.array(m, float), node_radius=np.full(2, 0.01),
+        node_count=2, node_mass=np.array(m, float), node_inverse_mass=1.0 / np.array(m, float),
+        node_radius=np.full(2, 0.01),
         thread_i=np.array([0], np.uint32), thread_j=np.array([1], np.uint32),
         thread_rest_length=np.array([1.0]), thread_stiffness=np.array([k]), beta=beta,
         slots_per_node=0, **net_parts(2, np.array([0]), np.array([1])))
@@ -72,7 +73,7 @@ def _two_nodes(stretch=1e-3, v_rel=0.3, beta=5.5504e-4, k=2.1991e5, m=(0.01, 0.0
 
 
 def _scratch(sys):
-    return new_damping(sys.node_mass, len(sys.thread_i), len(sys.thread_class))
+    return new_damping(sys.node_count, len(sys.thread_i), len(sys.thread_class))
 
 
 def _substep(sys, y, tau, parallel=None):

@@ -81,6 +81,17 @@ def test_tether_input_is_checked():
     with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].end"):
         load_scenario({"name": "x", "tether": {"enabled": True},
                        "chaser": {"thrust": [{"force": [1, 0, 0], "start": 2.0, "end": 1.0}]}})
+    with pytest.raises(ScenarioError, match=r"chaser.velocity = \[0.0, 1.0, 0.0\] is not "
+                                            r"allowed with chaser.motion = 'held'"):
+        load_scenario({"name": "x", "tether": {"enabled": True},
+                       "chaser": {"motion": "held", "velocity": [0.0, 1.0, 0.0]}})
+    with pytest.raises(ScenarioError, match=r"chaser.thrust is not allowed with chaser.motion "
+                                            r"= 'held'"):
+        load_scenario({"name": "x", "tether": {"enabled": True},
+                       "chaser": {"motion": "held", "thrust": [{"force": [1, 0, 0]}]}})
+    with pytest.raises(ScenarioError, match=r"chaser.motion.*'free', 'held'"):
+        load_scenario({"name": "x", "tether": {"enabled": True},
+                       "chaser": {"motion": "prescribed"}})
 
 
 def test_a_tethered_net_keeps_its_momentum_while_the_winch_reels(tmp_path):
@@ -175,6 +186,39 @@ def test_thrust_in_the_chasers_own_frame(tmp_path):
     assert mass > 50.0  # the chaser's own mass and its share of the tether
     assert pushed.momentum[-1, 2] - pushed.momentum[0, 2] == pytest.approx(mass * 0.2 * 1.5,
                                                                           rel=1e-12)
+
+
+
+@pytest.mark.parametrize("method", ["dopri5", "dopri5-rkc", "semi-implicit"])
+def test_a_held_chaser_stays_put_and_takes_the_tethers_pull(tmp_path, method):
+    """The tethered deployment of the momentum test above with the chaser held
+    (``chaser.motion = "held"``) 4 m off the net's axis: the winch reels in from 1 s, the
+    tether snaps taut and pulls the net back, and the chaser does not move by a bit, by every
+    method. The force that holds it is the only external force, and it acts at the chaser: the
+    angular momentum of all the nodes about the chaser stays, to 1e-9 of ``sum m |r x v|`` (a
+    quadratic invariant, which Runge-Kutta steps keep to their truncation error: 5e-12 here
+    with dopri5), while the momentum changes (the net stopped and pulled back); acting on a
+    point at rest, the force does no work, and the energy balance closes as with a free
+    chaser (1e-4; the semi-implicit method, without error control, to its step's 1e-2)."""
+    s = _tethered({"length": 8.0, "segments": 4, "attach": "bridle", "winch_rate": 0.5,
+                   "winch_delay": 1.0}, {"mass": 50.0, "motion": "held",
+                                         "position": [4.0, 0.0, 5.0]},
+                  output={"interval": 0.01}, integrator={"method": method})
+    model = assemble(s)
+    r = runner.run_model(model, tmp_path)
+    chaser = model.system.line_node[0]
+    x, v, m = r.node_position, r.node_velocity, model.net.node_mass
+    assert np.array_equal(x[:, chaser], np.broadcast_to(x[0, chaser], x[:, chaser].shape))
+    assert not np.any(v[:, chaser])
+    assert r.line_state[:, 0, 2].max() > 10.0  # taut, pulling on the chaser
+    arm = np.cross(x - x[0, chaser], v) * m[None, :, None]
+    h = arm.sum(axis=1)
+    scale = np.linalg.norm(arm, axis=2).sum(axis=1).max()
+    assert np.linalg.norm(h[0]) > 0.1 * scale
+    assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-9 * scale
+    assert np.abs(r.momentum - r.momentum[0]).max() > 0.5  # kg m/s
+    assert r.summary["momentum_drift"] is None  # an external force acts
+    assert r.summary["energy_balance_error"] < (1e-2 if method == "semi-implicit" else 1e-4)
 
 
 @pytest.mark.slow

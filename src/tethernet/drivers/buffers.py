@@ -67,8 +67,8 @@ def new_stepper(model: Model) -> Stepper:
                         contact_resolution=float(s.contact_resolution))
     # the damping sub-flow's scratch (dopri5-rkc, semi-implicit), empty for the others
     split = model_switches(model)[1]
-    damp = new_damping(*((model.system.node_mass, model.net.thread_count,
-                          len(model.system.thread_class)) if split else ((), 0, 0)))
+    damp = new_damping(*((model.system.node_count, model.net.thread_count,
+                          len(model.system.thread_class)) if split else (0, 0, 0)))
     base = n if s.method == "dopri5-rkc" else 0
     clock = np.array([0.0, h, 0.0])
     return Stepper(k=np.zeros((7, n)), y_new=np.zeros(n), y_tmp=np.zeros(n), err=np.zeros(n),

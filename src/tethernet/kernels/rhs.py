@@ -115,7 +115,7 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
     if system.self_contact:
         p_contact += self_contact_forces(pos, vel, system, mem, work)
     for i in range(n):
-        inv_m = 1.0 / system.node_mass[i]
+        inv_m = system.node_inverse_mass[i]  # 0 for the held chaser
         for c in range(3):
             dydt[3 * i + c] = vel[i, c]
             dydt[3 * n + 3 * i + c] = force[i, c] * inv_m

@@ -19,6 +19,7 @@ class System(NamedTuple):
     node_count: int
     slots_per_node: int
     node_mass: np.ndarray            # (N,) kg
+    node_inverse_mass: np.ndarray    # (N,) 1/kg: 1 / m_i, 0 for the held chaser (no force moves it)
     node_radius: np.ndarray          # (N,) m
     node_material: np.ndarray        # (N,) int index into the pair tables
     node_stiffness_factor: np.ndarray  # (N,) 0.1 for net nodes, 1 for corner masses
@@ -214,7 +215,6 @@ class Damping(NamedTuple):
     nodes they pull, part by part (``System.node_part``, ``thread_class``). Empty for the
     steppers without the sub-flow."""
     buf: np.ndarray             # (5, N, 3) the stages, by the sub-flow's node numbering
-    inv_node_mass: np.ndarray   # (N,) 1 / m_i
     geometry: np.ndarray        # (P, 5) by thread: e (i to j), beta k, clip k (l - l0)
     taut: np.ndarray            # (P,) int8: 1 where the thread is stretched
     rows: np.ndarray            # (P + B, 5) the stretched threads' geometry, by class from
@@ -252,13 +252,13 @@ def net_parts(node_count: int, thread_i: np.ndarray, thread_j: np.ndarray) -> di
     return {"node_part": node_part, "thread_class": thread_class, "class_start": class_start}
 
 
-def new_damping(node_mass: np.ndarray, thread_count: int, row_count: int) -> Damping:
-    """The scratch for a net of nodes of these masses, ``thread_count`` threads and
+def new_damping(node_count: int, thread_count: int, row_count: int) -> Damping:
+    """The scratch for a net of ``node_count`` nodes, ``thread_count`` threads and
     ``row_count`` threads by class (``len(System.thread_class)``)."""
-    n, p, b = len(node_mass), thread_count, row_count
+    n, p, b = node_count, thread_count, row_count
     z = np.zeros
     return Damping(
-        buf=z((5, n, 3)), inv_node_mass=1.0 / np.asarray(node_mass, float), geometry=z((p, 5)),
+        buf=z((5, n, 3)), geometry=z((p, 5)),
         taut=z(p, np.int8), rows=z((b, 5)), row_nodes=z((b, 2), np.uint32),
         row_thread=z(b, np.uint32), class_end=z(2 * NET_PARTS, np.int64),
         node=z(n, np.uint32), place=z(n, np.int64), node_count=z(NET_PARTS, np.int64),

@@ -239,7 +239,8 @@ def assemble(s: Scenario, net: Net | None = None,
     skin = 6.0 * step_displacement
     system = System(
         node_count=int(n), slots_per_node=slots_per_node,
-        node_mass=net.node_mass.copy(), node_radius=net.node_radius.copy(),
+        node_mass=net.node_mass.copy(), node_inverse_mass=_inverse_masses(s, net, tether),
+        node_radius=net.node_radius.copy(),
         node_material=node_material,
         node_stiffness_factor=(factor if reading == "kbar" else np.ones(n)).astype(float),
         thread_i=net.thread_i.astype(np.uint32), thread_j=net.thread_j.astype(np.uint32),
@@ -339,6 +340,17 @@ class Line(NamedTuple):
         if self.rate == 0.0:
             return ()
         return (self.delay, self.delay + (self.length - self.lock) / self.rate)
+
+
+def _inverse_masses(s: Scenario, net: Net, tether: Tether | None) -> np.ndarray:
+    """``1 / m_i`` of every node, and 0 for a held chaser (``chaser.motion = "held"``): the
+    right-hand side's ``a_i = F_i / m_i`` leaves it at rest whatever pulls on it, and the
+    force that holds it, ``-F_i``, acting on a point at rest, does no work (docs/model.md
+    §14.7)."""
+    inverse = 1.0 / net.node_mass
+    if tether is not None and s.chaser.motion == "held":
+        inverse[tether.chaser] = 0.0
+    return inverse
 
 
 def closing_line(s: Scenario, net: Net, materials: dict[str, Material]) -> Line | None:

@@ -272,14 +272,15 @@ def run_prepare(parallel, tail, head, ended, pos, system, damp):
                                 system.thread_rest_length, system.thread_stiffness, system.beta,
                                 damp.geometry, damp.taut, damp.start_stretch, system.thread_class,
                                 system.class_start, damp.place, damp.node, damp.node_count,
-                                system.node_part, damp.inv_node_mass, damp.rows, damp.row_nodes,
-                                damp.row_thread, damp.class_end, damp.inv_mass, damp.part_rho)
+                                system.node_part, system.node_inverse_mass, damp.rows,
+                                damp.row_nodes, damp.row_thread, damp.class_end, damp.inv_mass,
+                                damp.part_rho)
     return prepare(pos, tail, head, ended, system.thread_i, system.thread_j,
                    system.thread_rest_length, system.thread_stiffness, system.beta, damp.geometry,
                    damp.taut, damp.start_stretch, system.thread_class, system.class_start,
-                   damp.place, damp.node, damp.node_count, system.node_part, damp.inv_node_mass,
-                   damp.rows, damp.row_nodes, damp.row_thread, damp.class_end, damp.inv_mass,
-                   damp.part_rho)
+                   damp.place, damp.node, damp.node_count, system.node_part,
+                   system.node_inverse_mass, damp.rows, damp.row_nodes, damp.row_thread,
+                   damp.class_end, damp.inv_mass, damp.part_rho)
 
 
 @kernel(inline="always")
