@@ -81,17 +81,12 @@ def test_tether_input_is_checked():
     with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].end"):
         load_scenario({"name": "x", "tether": {"enabled": True},
                        "chaser": {"thrust": [{"force": [1, 0, 0], "start": 2.0, "end": 1.0}]}})
-    with pytest.raises(ScenarioError, match=r"chaser.velocity = \[0.0, 1.0, 0.0\] is not "
-                                            r"allowed with chaser.motion = 'held'"):
-        load_scenario({"name": "x", "tether": {"enabled": True},
-                       "chaser": {"motion": "held", "velocity": [0.0, 1.0, 0.0]}})
     with pytest.raises(ScenarioError, match=r"chaser.thrust is not allowed with chaser.motion "
-                                            r"= 'held'"):
+                                            r"= 'prescribed'"):
         load_scenario({"name": "x", "tether": {"enabled": True},
-                       "chaser": {"motion": "held", "thrust": [{"force": [1, 0, 0]}]}})
-    with pytest.raises(ScenarioError, match=r"chaser.motion.*'free', 'held'"):
-        load_scenario({"name": "x", "tether": {"enabled": True},
-                       "chaser": {"motion": "prescribed"}})
+                       "chaser": {"motion": "prescribed", "thrust": [{"force": [1, 0, 0]}]}})
+    with pytest.raises(ScenarioError, match=r"chaser.motion.*'free', 'prescribed'"):
+        load_scenario({"name": "x", "tether": {"enabled": True}, "chaser": {"motion": "held"}})
 
 
 def test_a_tethered_net_keeps_its_momentum_while_the_winch_reels(tmp_path):
@@ -190,18 +185,19 @@ def test_thrust_in_the_chasers_own_frame(tmp_path):
 
 
 @pytest.mark.parametrize("method", ["dopri5", "dopri5-rkc", "semi-implicit"])
-def test_a_held_chaser_stays_put_and_takes_the_tethers_pull(tmp_path, method):
-    """The tethered deployment of the momentum test above with the chaser held
-    (``chaser.motion = "held"``) 4 m off the net's axis: the winch reels in from 1 s, the
-    tether snaps taut and pulls the net back, and the chaser does not move by a bit, by every
-    method. The force that holds it is the only external force, and it acts at the chaser: the
-    angular momentum of all the nodes about the chaser stays, to 1e-9 of ``sum m |r x v|`` (a
-    quadratic invariant, which Runge-Kutta steps keep to their truncation error: 5e-12 here
-    with dopri5), while the momentum changes (the net stopped and pulled back); acting on a
-    point at rest, the force does no work, and the energy balance closes as with a free
-    chaser (1e-4; the semi-implicit method, without error control, to its step's 1e-2)."""
+def test_a_chaser_holding_station_stays_put_and_takes_the_tethers_pull(tmp_path, method):
+    """The tethered deployment of the momentum test above with the chaser prescribed at rest
+    (``chaser.motion = "prescribed"``, holding station) 4 m off the net's axis: the winch
+    reels in from 1 s, the tether snaps taut and pulls the net back, and the chaser does not
+    move by a bit, by every method. The force that holds it is the only external force, and
+    it acts at the chaser: the angular momentum of all the nodes about the chaser stays, to
+    1e-9 of ``sum m |r x v|`` (a quadratic invariant, which Runge-Kutta steps keep to their
+    truncation error: 5e-12 here with dopri5), while the momentum changes (the net stopped
+    and pulled back); acting on a point at rest, the force does no work, and the energy
+    balance closes as with a free chaser (1e-4; the semi-implicit method, without error
+    control, to its step's 1e-2)."""
     s = _tethered({"length": 8.0, "segments": 4, "attach": "bridle", "winch_rate": 0.5,
-                   "winch_delay": 1.0}, {"mass": 50.0, "motion": "held",
+                   "winch_delay": 1.0}, {"mass": 50.0, "motion": "prescribed",
                                          "position": [4.0, 0.0, 5.0]},
                   output={"interval": 0.01}, integrator={"method": method})
     model = assemble(s)
@@ -218,6 +214,29 @@ def test_a_held_chaser_stays_put_and_takes_the_tethers_pull(tmp_path, method):
     assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-9 * scale
     assert np.abs(r.momentum - r.momentum[0]).max() > 0.5  # kg m/s
     assert r.summary["momentum_drift"] is None  # an external force acts
+    assert r.summary["energy_balance_error"] < (1e-2 if method == "semi-implicit" else 1e-4)
+
+
+@pytest.mark.parametrize("method", ["dopri5", "dopri5-rkc", "semi-implicit"])
+def test_a_prescribed_chaser_flies_its_path_and_tows(tmp_path, method):
+    """The chaser prescribed at 1.5 m/s along +Z, away from the deploying net: it flies
+    ``x0 + v t`` (to 1e-9 m) at exactly its velocity while the tether snaps taut and tows the
+    net after it (the net's momentum along +Z, -4.24 kg m/s, is taken to about 0); the power of
+    the force that holds it on its path, ``-F . v``, is booked as external work, and the energy
+    balance closes (1e-4; the semi-implicit method's 1e-2)."""
+    velocity = np.array([0.0, 0.0, 1.5])
+    s = _tethered({"length": 8.0, "segments": 4, "attach": "bridle"},
+                  {"mass": 50.0, "motion": "prescribed", "velocity": velocity.tolist()},
+                  output={"interval": 0.01}, integrator={"method": method})
+    model = assemble(s)
+    r = runner.run_model(model, tmp_path)
+    chaser = model.system.line_node[0]
+    x, v = r.node_position[:, chaser], r.node_velocity[:, chaser]
+    assert np.array_equal(v, np.broadcast_to(velocity, v.shape))
+    assert np.max(np.abs(x - (x[0] + r.time[:, None] * velocity))) < 1e-9
+    assert r.line_state[:, 0, 2].max() > 10.0  # the tether taut: towing
+    net = r.momentum[:, 2] - model.net.node_mass[chaser] * velocity[2]  # less the chaser's
+    assert net[0] < -4.0 and net[-1] - net[0] > 3.5  # stopped and towed after the chaser
     assert r.summary["energy_balance_error"] < (1e-2 if method == "semi-implicit" else 1e-4)
 
 

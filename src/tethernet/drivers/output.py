@@ -152,13 +152,13 @@ def momentum_drift(model: Model, momentum: np.ndarray, velocity0: np.ndarray,
                    first_contact: float) -> float | None:
     """Max relative change of the total linear momentum of the nodes and the free bodies, or
     None where an external force acts (gravity, the orbit, applied forces, the force that holds
-    a held chaser, or a contact with a fixed or prescribed body), relative to the sum of every
-    mass times its initial speed."""
+    a prescribed chaser on its path, or a contact with a fixed or prescribed body), relative
+    to the sum of every mass times its initial speed."""
     s = model.scenario
     anchored = any(d.motion != "free" for d in s.debris)
-    held = s.tether.enabled and s.chaser.motion == "held"
+    prescribed = s.tether.enabled and s.chaser.motion == "prescribed"
     if any(g != 0.0 for g in s.environment.gravity) or s.applied_forces or s.chaser.thrust or \
-            s.orbit.rate() != 0.0 or held or (anchored and not math.isnan(first_contact)):
+            s.orbit.rate() != 0.0 or prescribed or (anchored and not math.isnan(first_contact)):
         return None
     p0 = momentum[0]
     bodies = sum(mass_of(d) * float(np.linalg.norm(d.velocity)) for d in s.debris

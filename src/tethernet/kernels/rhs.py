@@ -77,7 +77,9 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
     impulses, steppers/verlet.py) and the threads' damping where ``split`` is not None (it is
     then a sub-flow of the stepper, steppers/rkc.py), and put the thread forces on all cores
     where ``parallel`` is not None; ``shaped`` not None compiles the contact of spheres, boxes
-    and meshes (``contact.debris_forces``)."""
+    and meshes (``contact.debris_forces``). A node of inverse mass 0 (a prescribed chaser)
+    keeps its velocity, and the power of the force that holds it, ``-F . v``, is external
+    work."""
     n = system.node_count
     pos = y[: velocity_offset(n)].reshape((n, 3))
     vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
@@ -115,10 +117,12 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
     if system.self_contact:
         p_contact += self_contact_forces(pos, vel, system, mem, work)
     for i in range(n):
-        inv_m = system.node_inverse_mass[i]  # 0 for the held chaser
+        inv_m = system.node_inverse_mass[i]
         for c in range(3):
             dydt[3 * i + c] = vel[i, c]
             dydt[3 * n + 3 * i + c] = force[i, c] * inv_m
+        if inv_m == 0.0:  # a prescribed chaser: the force that holds it, -F, does work
+            p_ext -= force[i, 0] * vel[i, 0] + force[i, 1] * vel[i, 1] + force[i, 2] * vel[i, 2]
     energy_at = energy_offset(n, system.slots_per_node)
     dydt[energy_at + ENERGY_THREAD_DISSIPATED] = p_thread
     dydt[energy_at + ENERGY_CONTACT_DISSIPATED] = p_contact

@@ -19,7 +19,7 @@ class System(NamedTuple):
     node_count: int
     slots_per_node: int
     node_mass: np.ndarray            # (N,) kg
-    node_inverse_mass: np.ndarray    # (N,) 1/kg: 1 / m_i, 0 for the held chaser (no force moves it)
+    node_inverse_mass: np.ndarray    # (N,) 1/kg: 1 / m_i, 0 for a prescribed chaser
     node_radius: np.ndarray          # (N,) m
     node_material: np.ndarray        # (N,) int index into the pair tables
     node_stiffness_factor: np.ndarray  # (N,) 0.1 for net nodes, 1 for corner masses

@@ -224,15 +224,16 @@ class ChaserConfig:
     """The chaser (docs/model.md §14.7), with ``tether.enabled``: a point mass of ``mass`` kg
     whose contact sphere is that of its mass in ``material``, at ``position`` (m; unset:
     ``tether.length / 2`` above the tether's attachment) moving at ``velocity`` (m/s), pushed by
-    ``thrust`` (:class:`ThrustLaw`); or, with ``motion = "held"``, holding its position
-    whatever pulls on it (station-keeping: no force moves it; its velocity is 0, no thrust)."""
+    ``thrust`` (:class:`ThrustLaw`); or, with ``motion = "prescribed"``, moving at its
+    ``velocity`` whatever pulls on it (its own control holds it on that path: 0 holds
+    station; no force moves it, and it takes no thrust)."""
 
     mass: float = field(default=500.0, metadata=POSITIVE)  # kg
     material: str = "aluminium"
     position: list[float] | None = None  # m
     velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s
     thrust: list[ThrustLaw] = field(default_factory=list)
-    motion: Literal["free", "held"] = "free"
+    motion: Literal["free", "prescribed"] = "free"
 
 
 @dataclass(frozen=True)
@@ -712,8 +713,8 @@ def _check_closing(c: ClosingConfig, node_count: int, materials) -> None:
 
 def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
     """The chaser only with a tether; materials known; the winch's lock length on the side of
-    its natural length it moves to; the thrust's vectors and windows; a held chaser at rest and
-    without thrust."""
+    its natural length it moves to; the thrust's vectors and windows; no thrust on a
+    prescribed chaser."""
     if not t.enabled:
         if c != ChaserConfig():
             raise ScenarioError("chaser is not allowed without tether.enabled = true: the "
@@ -751,15 +752,10 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
         if f.end <= f.start:
             raise ScenarioError(f"chaser.thrust[{k}].end = {f.end} is not allowed: expected a "
                                 f"time > start ({f.start})")
-    if c.motion == "held":
-        if any(c.velocity):
-            raise ScenarioError(f"chaser.velocity = {c.velocity!r} is not allowed with "
-                                "chaser.motion = 'held': a held chaser stays where it is "
-                                "(expected [0, 0, 0])")
-        if c.thrust:
-            raise ScenarioError("chaser.thrust is not allowed with chaser.motion = 'held': "
-                                "nothing moves a held chaser (expected no thrust, or motion = "
-                                "'free')")
+    if c.motion == "prescribed" and c.thrust:
+        raise ScenarioError("chaser.thrust is not allowed with chaser.motion = 'prescribed': "
+                            "a prescribed chaser moves at its velocity whatever acts on it "
+                            "(expected no thrust, or motion = 'free')")
 
 
 def _check_orbit(o: OrbitConfig) -> None:

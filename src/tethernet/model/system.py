@@ -343,12 +343,12 @@ class Line(NamedTuple):
 
 
 def _inverse_masses(s: Scenario, net: Net, tether: Tether | None) -> np.ndarray:
-    """``1 / m_i`` of every node, and 0 for a held chaser (``chaser.motion = "held"``): the
-    right-hand side's ``a_i = F_i / m_i`` leaves it at rest whatever pulls on it, and the
-    force that holds it, ``-F_i``, acting on a point at rest, does no work (docs/model.md
-    §14.7)."""
+    """``1 / m_i`` of every node, and 0 for a prescribed chaser (``chaser.motion =
+    "prescribed"``): the right-hand side's ``a_i = F_i / m_i`` leaves its velocity as it is
+    whatever pulls on it, and books the power of the force that holds it on its path,
+    ``-F_i . v_i``, as external work (docs/model.md §14.7)."""
     inverse = 1.0 / net.node_mass
-    if tether is not None and s.chaser.motion == "held":
+    if tether is not None and s.chaser.motion == "prescribed":
         inverse[tether.chaser] = 0.0
     return inverse
 

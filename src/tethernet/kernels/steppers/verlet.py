@@ -121,8 +121,8 @@ def friction_impulses(h, t, y_new, system, work):
     ``q`` of the contact, and a free body takes the opposite impulse at ``q``
     (``bodies.apply_impulse``); the dissipated energy is then what the kinetic energies of
     node and body and the bristle's energy do not keep, less the work of a prescribed body's
-    impulse ``J . u`` (booked as external work). The held chaser (``node_inverse_mass`` 0)
-    takes no impulse: its contacts with the debris are frictionless in this stepper."""
+    impulse ``J . u`` (booked as external work). A prescribed chaser (``node_inverse_mass``
+    0) takes no impulse: its contacts with the debris are frictionless in this stepper."""
     n = system.node_count
     s_count = system.slots_per_node
     bristle_at = bristle_offset(n)
@@ -138,7 +138,7 @@ def friction_impulses(h, t, y_new, system, work):
                 k = slot_index(i, s_count, system.debris_slot_offset[d], f)
                 delta = work.slot_delta[k]
                 if not delta > 0.0 or system.node_inverse_mass[i] == 0.0:
-                    continue  # no contact, or the held chaser (its contacts frictionless here)
+                    continue  # no contact, or a prescribed chaser (frictionless here)
                 b = bristle_at + 3 * k
                 nx, ny, nz = work.slot_normal[k, 0], work.slot_normal[k, 1], work.slot_normal[k, 2]
                 kt, ct = tangential_law(system.friction_model, system.node_radius[i], delta,
