@@ -60,10 +60,9 @@ def available_workers() -> int:
     """The worker processes a planned compile may use: the cores this process may run on (at
     most :data:`MAX_WORKERS`, at most ``$TETHERNET_COMPILE_WORKERS``); 0 where that leaves one
     (the kernels then compile in this process)."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        cores = os.cpu_count() or 1
+    from ..model.system import process_cores  # here: a worker's start imports no model
+
+    cores = process_cores()
     limit = os.environ.get(WORKERS_VARIABLE, "").strip()
     if limit:
         try:

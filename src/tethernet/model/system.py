@@ -62,12 +62,18 @@ PARALLEL_THREADS_MIN = 8000
 PARALLEL_CORES_MIN = 4
 
 
+def process_cores() -> int:
+    """The cores this process may run on: its CPU affinity (the machine's count where the
+    platform has none)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def usable_cores() -> int:
-    """The cores this process may run its numba threads on: its CPU affinity, at most
+    """The cores this process may run its numba threads on: :func:`process_cores`, at most
     numba's thread count."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
-        os.cpu_count() or 1)
-    return min(cores, numba.config.NUMBA_NUM_THREADS)
+    return min(process_cores(), numba.config.NUMBA_NUM_THREADS)
 
 
 def uses_all_cores(parallel: bool | str) -> bool:
