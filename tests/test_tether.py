@@ -291,12 +291,165 @@ def test_figures_name_the_tether_and_the_chaser():
 
     from tethernet.plots.common import corner_mass_mask, node_name
 
+    point_mass = SimpleNamespace(chaser=SimpleNamespace(body=None))
     fake = SimpleNamespace(net={"nodes_per_side": 6, "node_mass": np.ones(44),
-                                "net_node_count": 40, "thread_segments": 1})
+                                "net_node_count": 40, "thread_segments": 1},
+                           scenario=point_mass)
     names = [node_name(fake, k) for k in (14, 36, 40, 43)]
     assert names == ["node 15", "node 37 (corner mass)", "node 41 (tether)", "node 44 (chaser)"]
     assert np.flatnonzero(corner_mass_mask(fake)).tolist() == [36, 37, 38, 39]
     chained = SimpleNamespace(net={"nodes_per_side": 6, "node_mass": np.ones(104 + 1),
-                                   "net_node_count": 104, "thread_segments": 2})
+                                   "net_node_count": 104, "thread_segments": 2},
+                              scenario=point_mass)
     assert node_name(chained, 41) == "node 42 (interior of thread 2)"
     assert node_name(chained, 104) == "node 105 (chaser)"
+    rigid = SimpleNamespace(net=fake.net, scenario=SimpleNamespace(
+        chaser=SimpleNamespace(body=0)))
+    assert node_name(rigid, 43) == "node 44 (tether)"  # a rigid chaser is a body, no node
+
+
+# a rigid chaser (docs/model.md §14.7): a 50 kg cube of 1 m, debris[0] of the tethered
+# deployment, 6.5 m above the net, its tether held 0.3 m off its axis on its lower face
+CUBE = {"type": "box", "center": [0.0, 0.0, 6.5], "size": [1.0, 1.0, 1.0], "motion": "free",
+        "mass": 50.0, "material": "aluminium"}
+
+
+def _rigid_chaser(tether: dict | None = None, chaser: dict | None = None, body: dict | None = None,
+                  **extra):
+    return _tethered({"length": 8.0, "segments": 4, "attach": "bridle", **(tether or {})},
+                     {"body": 0, "tether_point": [0.3, 0.0, -0.5], **(chaser or {})},
+                     debris=[{**CUBE, **(body or {})}], output={"interval": 0.01}, **extra)
+
+
+def test_a_rigid_chasers_numbering_and_masses():
+    """With ``chaser.body`` the chaser is a body, not a node: the tether's nodes 41-43 and the
+    bridle's apex 44 follow the net, no chaser node after them; the winch line runs from the
+    body's point 0 (line vertex -1) to node 41, which takes its whole segment's mass (the
+    body's 50 kg are its own): node 41 one and a half segments'; the total is the net's and
+    the tether's; the tether starts on the straight line from the body's point to the
+    apex."""
+    model = assemble(_rigid_chaser())
+    sys = model.system
+    seg = 2.0 * KEVLAR_2MM
+    assert sys.node_count == 44 and list(sys.line_node) == [-1, 40]
+    assert list(sys.point_body) == [0] and np.array_equal(sys.point_offset, [[0.3, 0.0, -0.5]])
+    assert sys.node_mass[40] == pytest.approx(1.5 * seg, rel=1e-12)
+    assert np.allclose(sys.node_mass[41:43], seg, rtol=1e-12)
+    net = build_net(model.scenario.net, model.scenario.material_table())
+    tether_mass = 8.0 * KEVLAR_2MM + 4 * 3.0 * KEVLAR_2MM
+    assert sys.node_mass.sum() == pytest.approx(net.node_mass.sum() + tether_mass, rel=1e-13)
+    assert sys.debris_mass[0] == 50.0 and sys.body_count == 1
+    assert sys.closure_debris == -1  # the chaser is no target
+    point, apex = np.array([0.3, 0.0, 6.0]), model.y0[3 * 43: 3 * 44]
+    assert model.y0[3 * 40: 3 * 41] == pytest.approx(point + 0.25 * (apex - point), abs=1e-12)
+
+
+def test_a_rigid_chasers_input_is_checked():
+    base = {"name": "x", "tether": {"enabled": True}}
+    with pytest.raises(ScenarioError, match=r"chaser.body = 1 is not allowed: expected the "
+                                            r"index of a \[\[debris\]\] entry, 0 to 0"):
+        load_scenario({**base, "debris": [CUBE], "chaser": {"body": 1}})
+    with pytest.raises(ScenarioError, match=r"chaser.body = 0 is not allowed: the scenario has "
+                                            r"no \[\[debris\]\]"):
+        load_scenario({**base, "chaser": {"body": 0}})
+    with pytest.raises(ScenarioError, match=r"debris\[0\] is the ground"):
+        load_scenario({**base, "debris": [{"type": "ground", "center": [0, 0, -3.0]}],
+                       "chaser": {"body": 0}})
+    with pytest.raises(ScenarioError, match=r"chaser.mass = 80.0 is not allowed with "
+                                            r"chaser.body: .*debris\[0\]'s"):
+        load_scenario({**base, "debris": [CUBE], "chaser": {"body": 0, "mass": 80.0}})
+    with pytest.raises(ScenarioError, match=r"frame = 'tether' is not allowed with chaser.body"):
+        load_scenario({**base, "debris": [CUBE], "chaser": {
+            "body": 0, "thrust": [{"force": [1.0, 0.0, 0.0], "frame": "tether"}]}})
+    with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].frame is not allowed "
+                                            r"\(frame = 'body'\) without chaser.body"):
+        load_scenario({**base, "chaser": {"thrust": [{"force": [1.0, 0, 0], "frame": "body"}]}})
+    with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].point is not allowed"):
+        load_scenario({**base, "chaser": {"thrust": [{"force": [1.0, 0, 0],
+                                                      "point": [0, 1.0, 0]}]}})
+    with pytest.raises(ScenarioError, match=r"chaser.tether_point = \[0.0, 0.0, 1.0\] is not "
+                                            r"allowed without chaser.body"):
+        load_scenario({**base, "chaser": {"tether_point": [0.0, 0.0, 1.0]}})
+    with pytest.raises(ScenarioError, match=r"chaser.thrust is not allowed with chaser.body = "
+                                            r"0: debris\[0\] is 'fixed'"):
+        load_scenario({**base, "debris": [{**CUBE, "motion": "fixed"}], "chaser": {
+            "body": 0, "thrust": [{"force": [1.0, 0.0, 0.0]}]}})
+
+
+@pytest.mark.parametrize("method", ["dopri5", "dopri5-rkc", "semi-implicit"])
+def test_a_rigid_chaser_keeps_the_momenta_and_is_turned_by_its_tether(
+        tmp_path, method, system_angular_momentum):
+    """The rigid chaser on the tethered deployment, the winch reeling in from 1 s: the tether
+    snaps taut and pulls at the body's point 0.3 m off its centre, so the cube turns (its spin
+    goes from 0 to 0.094 rad/s) as well as being pulled towards the net. Every force is
+    internal: the momentum of the nodes and the body stays to 1e-13 of ``sum m |v|``, and their
+    angular momentum about the system's centre of mass, the body's own ``R I omega`` included,
+    to 1e-9 of ``sum m |r x v|`` (measured: 1.8e-12 dopri5, 7.7e-13 dopri5-rkc, 4.9e-14
+    semi-implicit); the energy balance, with the cube's kinetic energy, closes to 1e-4
+    (semi-implicit, 1e-2)."""
+    s = _rigid_chaser({"winch_rate": 0.5, "winch_delay": 1.0}, integrator={"method": method})
+    model = assemble(s)
+    r = runner.run_model(model, tmp_path)
+    assert r.line_state[:, 0, 2].max() > 4.0  # taut
+    assert np.linalg.norm(r.body_angular_velocity[-1, 0]) > 0.05
+    assert r.summary["momentum_drift"] < 1e-13
+    h, cs = system_angular_momentum(r, model)
+    m = model.net.node_mass
+    arm = np.linalg.norm(np.cross(r.node_position - cs[:, None], r.node_velocity), axis=2) @ m
+    assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-9 * arm.max()
+    assert r.summary["energy_balance_error"] < (1e-2 if method == "semi-implicit" else 1e-4)
+
+
+def test_a_rigid_chasers_thrust_pushes_and_turns_it(tmp_path):
+    """1 N along the body's x axis at its point (0, 0.5, 0), from 0.5 s, while the 20 m
+    tether is slack: the torque ``r x F = (0, 0, -0.5)`` N m spins the cube about z at
+    ``alpha = -0.5 / I_zz`` (``I_zz = m (a^2 + b^2) / 12 = 8.33`` kg m^2), ``omega = alpha u``
+    after ``u`` s of thrust, and the force turns with it, ``F (cos theta, sin theta, 0)``,
+    ``theta = alpha u^2 / 2``: the body's velocity is ``F / m`` times the Fresnel-like
+    integral of that direction, computed by quadrature; both to 1e-9; the thrust's work
+    ``F . (v + w x r)`` closes the energy balance (1e-4). As an acceleration
+    (``acceleration = true``) the law is the body's mass times it."""
+    from scipy.integrate import quad
+
+    def run(thrust, name):
+        s = _rigid_chaser({"length": 20.0}, {"tether_point": [0.0, 0.0, -0.5],
+                                             "thrust": [{"start": 0.5, **thrust}]},
+                          duration=2.0)
+        return runner.run_model(assemble(s), tmp_path / name)
+
+    r = run({"force": [1.0, 0.0, 0.0], "frame": "body", "point": [0.0, 0.5, 0.0]}, "force")
+    assert r.line_state[:, 0, 2].max() == 0.0 and r.thread_tension[:, 64:67].max() == 0.0
+    alpha = -0.5 / (50.0 * 2.0 / 12.0)
+    u = np.clip(r.time - 0.5, 0.0, None)
+    w = r.body_angular_velocity[:, 0]
+    assert np.max(np.abs(w[:, 2] - alpha * u)) < 1e-9 and np.max(np.abs(w[:, :2])) < 1e-12
+    expected = np.array([[quad(lambda x: math.cos(alpha * x * x / 2), 0.0, t)[0] / 50.0,
+                          quad(lambda x: math.sin(alpha * x * x / 2), 0.0, t)[0] / 50.0]
+                         for t in u])
+    assert np.max(np.abs(r.body_velocity[:, 0, :2] - expected)) < 1e-9
+    assert r.summary["energy_balance_error"] < 1e-4  # the thrust's work F . (v + w x r)
+    pushed = run({"force": [0.0, 0.0, 0.2], "acceleration": True}, "accel")
+    assert pushed.body_velocity[-1, 0, 2] == pytest.approx(0.2 * 1.5, rel=1e-12)
+
+
+@pytest.mark.parametrize("motion", ["fixed", "prescribed"])
+def test_a_held_rigid_chaser_takes_the_tethers_pull(tmp_path, motion):
+    """The rigid chaser fixed in place, or prescribed at 1.5 m/s away from the net and spinning
+    at 0.5 rad/s about z: it keeps its path whatever the tether does (its pose is the law's),
+    the tether snaps taut and pulls the net after it, and the power of the force that holds the
+    body's point on its path against the line, ``-F . u``, is external work, which closes the
+    energy balance (1e-4); the momentum drift is then not given (an external force acts)."""
+    body = ({"motion": "prescribed", "velocity": [0.0, 0.0, 1.5],
+             "angular_velocity": [0.0, 0.0, 0.5]} if motion == "prescribed"
+            else {"motion": "fixed"})
+    body = {k: v for k, v in {**CUBE, **body}.items() if motion == "free" or k != "mass"}
+    s = _tethered({"length": 8.0, "segments": 4, "attach": "bridle", "winch_rate": 0.5,
+                   "winch_delay": 1.0}, {"body": 0, "tether_point": [0.3, 0.0, -0.5]},
+                  debris=[body], output={"interval": 0.01})
+    r = runner.run_model(assemble(s), tmp_path)
+    c = r.body_position[:, 0]
+    v = np.array(body.get("velocity", [0.0, 0.0, 0.0]))
+    assert np.max(np.abs(c - (np.array(CUBE["center"]) + r.time[:, None] * v))) < 1e-12
+    assert r.line_state[:, 0, 2].max() > 10.0
+    assert r.summary["momentum_drift"] is None
+    assert r.summary["energy_balance_error"] < 1e-4

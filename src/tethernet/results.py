@@ -316,12 +316,13 @@ def net_nodes(results) -> tuple[int, np.ndarray, int | None]:
     """How a run's nodes are numbered (docs/model.md §14.5, §14.7): the count of the net's own
     nodes (the paper's, then a chained net's interior ones; a tether's and the chaser follow),
     the four corner masses' 0-based indices ``Ns^2 .. Ns^2 + 3``, and the chaser's (the last
-    node; None without a tether)."""
+    node; None without a tether, or where the chaser is a rigid body, ``chaser.body``)."""
     ns = int(np.asarray(results.net["nodes_per_side"]).reshape(-1)[0])
     total = len(results.net["node_mass"])
     own = (int(np.asarray(results.net["net_node_count"]).reshape(-1)[0])
            if "net_node_count" in results.net else total)
-    return own, np.arange(ns * ns, ns * ns + 4), (total - 1 if own < total else None)
+    point_mass = own < total and results.scenario.chaser.body is None
+    return own, np.arange(ns * ns, ns * ns + 4), (total - 1 if point_mass else None)
 
 
 def moving_debris(results) -> bool:

@@ -150,9 +150,11 @@ def opening_ratio(corner_points, center, axis, radius: float) -> float:
 
 
 def target_body(scenario):
-    """The first body among the debris that is not the ground (the closure event's), or
-    None."""
-    return next((d for d in scenario.debris if d.type != "ground"), None)
+    """The first body among the debris that is not the ground or a rigid chaser (the closure
+    event's), or None."""
+    chaser = scenario.chaser.body if scenario.tether.enabled else None
+    return next((d for k, d in enumerate(scenario.debris) if d.type != "ground" and k != chaser),
+                None)
 
 
 def _peak(results, name: str, columns: tuple = (), block: int = 256) -> float:
@@ -203,13 +205,15 @@ def run_metrics(results) -> dict[str, Any]:
     out["held"] = bool(out["captured"] and ev["reopen"] is None)
     out["peak_thread_tension_N"] = _peak(results, "thread_tension")
     out["peak_tether_tension_N"] = out["chaser_distance_m"] = math.nan
-    if chaser is not None:  # the tether's threads and its winch line (the last line)
+    if scenario.tether.enabled:  # the tether's threads and its winch line (the last line)
         threads = int(np.asarray(results.net["net_thread_count"]).reshape(-1)[0])
         tension = [_peak(results, "thread_tension", (slice(threads, None),)),
                    _peak(results, "line_state", (-1, 2))]
         out["peak_tether_tension_N"] = float(np.nanmax(tension))
-        if target is not None:
-            out["chaser_distance_m"] = float(np.linalg.norm(last[chaser] - center))
+        if target is not None:  # from the chaser's node, or a rigid chaser's centre
+            at = (last[chaser] if chaser is not None
+                  else debris_at(results, -1)[scenario.chaser.body].center)
+            out["chaser_distance_m"] = float(np.linalg.norm(np.subtract(at, center)))
     events = results.contact_events
     force, debris = events["peak_normal_force"], events["debris"]
     out["peak_contact_force_N"] = float(np.max(force[debris >= 0], initial=0.0))

@@ -152,11 +152,13 @@ def momentum_drift(model: Model, momentum: np.ndarray, velocity0: np.ndarray,
                    first_contact: float) -> float | None:
     """Max relative change of the total linear momentum of the nodes and the free bodies, or
     None where an external force acts (gravity, the orbit, applied forces, the force that holds
-    a prescribed chaser on its path, or a contact with a fixed or prescribed body), relative
+    a prescribed chaser, or a fixed or prescribed rigid one, on its path, or a contact with a
+    fixed or prescribed body), relative
     to the sum of every mass times its initial speed."""
     s = model.scenario
     anchored = any(d.motion != "free" for d in s.debris)
-    prescribed = s.tether.enabled and s.chaser.motion == "prescribed"
+    prescribed = s.tether.enabled and (s.chaser.motion == "prescribed" or (
+        s.chaser.body is not None and s.debris[s.chaser.body].motion != "free"))
     if any(g != 0.0 for g in s.environment.gravity) or s.applied_forces or s.chaser.thrust or \
             s.orbit.rate() != 0.0 or prescribed or (anchored and not math.isnan(first_contact)):
         return None

@@ -133,6 +133,29 @@ def point_velocity(vx, vy, vz, wx, wy, wz, rx, ry, rz):
     return vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx
 
 
+@kernel(inline="always")
+def body_point(system, d, t, y, ox, oy, oz):
+    """The point of debris ``d`` at ``o`` (body frame) at ``t``: its position, velocity and
+    offset from the centre ``r = R(q) o`` (world frame), 9 values."""
+    cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y)
+    rx, ry, rz = rotate(qw, qx, qy, qz, ox, oy, oz)
+    vx, vy, vz, wx, wy, wz = body_motion(system, d, t, y)
+    ux, uy, uz = point_velocity(vx, vy, vz, wx, wy, wz, rx, ry, rz)
+    return cx + rx, cy + ry, cz + rz, ux, uy, uz, rx, ry, rz
+
+
+@kernel(inline="always")
+def push_body(body_force, body_torque, d, fx, fy, fz, rx, ry, rz):
+    """Add the force ``f`` at ``r`` from debris ``d``'s centre (world frame) to its
+    ``body_force`` and its moment ``r x f`` to its ``body_torque``."""
+    body_force[d, 0] += fx
+    body_force[d, 1] += fy
+    body_force[d, 2] += fz
+    body_torque[d, 0] += ry * fz - rz * fy
+    body_torque[d, 1] += rz * fx - rx * fz
+    body_torque[d, 2] += rx * fy - ry * fx
+
+
 @kernel
 def free_body_rates(y, dydt, system, force, torque):
     """Write every free body's block of ``dydt`` (module docstring) from the contacts'

@@ -39,9 +39,10 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed, sh
     """Normal and friction forces of every node-debris contact slot (docs/model.md §6-8): on
     node ``i``, ``F = F_n n + F_t``; on the body, ``-F`` at the contact point
     ``q = x_i - (R_i - delta) n`` (the node's closest point on the body's surface), so its
-    torque about the body's centre ``c`` is ``(q - c) x (-F)`` (``work.body_force``,
-    ``work.body_torque``). Penetration rate and tangential velocity are those of the node
-    relative to the body's point ``q``, ``v_i - (v + w x (q - c))`` (bodies.py).
+    torque about the body's centre ``c`` is ``(q - c) x (-F)`` (added to ``work.body_force``,
+    ``work.body_torque``, which the right-hand side zeroes). Penetration rate and tangential
+    velocity are those of the node relative to the body's point ``q``, ``v_i - (v + w x (q -
+    c))`` (bodies.py).
 
     Writes the bristle deflection rates into ``dydt`` and the slot outputs into ``work``;
     returns the power dissipated by these contacts and the power of the prescribed bodies'
@@ -177,12 +178,12 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed, sh
                 btx -= ry * fz - rz * fy
                 bty -= rz * fx - rx * fz
                 btz -= rx * fy - ry * fx
-        work.body_force[d, 0] = bfx
-        work.body_force[d, 1] = bfy
-        work.body_force[d, 2] = bfz
-        work.body_torque[d, 0] = btx
-        work.body_torque[d, 1] = bty
-        work.body_torque[d, 2] = btz
+        work.body_force[d, 0] += bfx
+        work.body_force[d, 1] += bfy
+        work.body_force[d, 2] += bfz
+        work.body_torque[d, 0] += btx
+        work.body_torque[d, 1] += bty
+        work.body_torque[d, 2] += btz
     return power, driven
 
 

@@ -48,6 +48,9 @@ WINCH_BLOCK = 2
 WINCH_LENGTH = 0   # the line's natural length L, m
 WINCH_SPEED = 1    # the reel speed v, m/s (> 0 pays out); L' = v but at the lock
 
+# --- System.force_from of a force on a body (rhs.external_forces): the law in its frame
+FRAME_BODY = -2
+
 # --- Stepper.clock
 CLOCK_TIME = 0       # t of the last accepted step, s
 CLOCK_STEP = 1       # the next step to try, s

@@ -2,9 +2,12 @@
 over frictionless pulleys, so that one tension acts along the whole of a line, and whose
 natural length a winch changes -- the closing mechanism's drawstring, the tether's winch.
 
-Line ``l`` runs through the nodes ``System.line_node[line_start[l]:line_start[l + 1]]`` in
-turn, and back to the first where ``line_closed[l]``. Its length ``s`` is the sum of its
-segments' lengths. An ideal winch's natural length ``L(t)`` (:func:`natural_length`) stays
+Line ``l`` runs through the vertices ``System.line_node[line_start[l]:line_start[l + 1]]``
+in turn, and back to the first where ``line_closed[l]``: a vertex ``v >= 0`` is node ``v``, a
+vertex ``v < 0`` the body point ``p = -1 - v``, the point ``System.point_offset[p]`` (body
+frame) of debris ``System.point_body[p]`` (a rigid chaser's winch, docs/model.md §14.7),
+which takes the line's force there, and its moment about the body's centre (``r x F``, into
+``Work.body_force``, ``body_torque``). Its length ``s`` is the sum of its segments' lengths. An ideal winch's natural length ``L(t)`` (:func:`natural_length`) stays
 ``L0`` until the winch starts at ``t_s``, then changes at ``-rate`` until it reaches
 ``L_lock``, where it locks. An actuated winch (``line_block[l] >= 0``) has ``L`` and its reel
 speed ``v`` in the state: ``L' = v`` (0 at the lock, moving towards it) and ``tau v' = r - v``,
@@ -19,6 +22,7 @@ along the line: ``T (u_out - u_in)``, ``u`` the segments' unit vectors.
 import math
 
 from . import kernel
+from .bodies import FREE, body_point, push_body
 from .layout import (EVENT_CLOSING_LOCKED, EVENT_CLOSING_STARTED, EVENT_CLOSURE,
                      EVENT_FIRST_CONTACT, EVENT_MOUTH_CLOSED, WINCH_LENGTH, WINCH_SPEED)
 
@@ -108,34 +112,75 @@ def _segment_count(system, line):
 
 
 @kernel(inline="always")
-def _segment(pos, system, line, seg):
-    """Segment ``seg`` of line ``line``: its end nodes ``i -> j``, ``x_j - x_i`` and its
-    length."""
+def _vertex(pos, vel, system, t, y, v):
+    """Vertex ``v`` of a line (module docstring): its position, its velocity and, for a body
+    point, its offset from the body's centre ``r`` (world frame; zeros for a node)."""
+    if v >= 0:
+        return (pos[v, 0], pos[v, 1], pos[v, 2], vel[v, 0], vel[v, 1], vel[v, 2],
+                0.0, 0.0, 0.0)
+    p = -1 - v
+    return body_point(system, system.point_body[p], t, y, system.point_offset[p, 0],
+                      system.point_offset[p, 1], system.point_offset[p, 2])
+
+
+@kernel(inline="always")
+def _segment(pos, vel, system, t, y, line, seg):
+    """Segment ``seg`` of line ``line``: its end vertices ``i -> j`` (:func:`_vertex`),
+    ``x_j - x_i``, its length and its rate of lengthening ``(x_j - x_i) . (v_j - v_i) / d``
+    (0 where ``d`` is 0)."""
     first = system.line_start[line]
     count = system.line_start[line + 1] - first
     i = system.line_node[first + seg]
     j = system.line_node[first + (seg + 1) % count]
-    dx, dy, dz = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], pos[j, 2] - pos[i, 2]
-    return i, j, dx, dy, dz, math.sqrt(dx * dx + dy * dy + dz * dz)
+    xi, yi, zi, uix, uiy, uiz, _, _, _ = _vertex(pos, vel, system, t, y, i)
+    xj, yj, zj, ujx, ujy, ujz, _, _, _ = _vertex(pos, vel, system, t, y, j)
+    dx, dy, dz = xj - xi, yj - yi, zj - zi
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    rate = 0.0
+    if d > 0.0:
+        rate = (dx * (ujx - uix) + dy * (ujy - uiy) + dz * (ujz - uiz)) / d
+    return i, j, dx, dy, dz, d, rate
+
+
+@kernel(inline="always")
+def _pull(pos, vel, system, t, y, v, fx, fy, fz, force, body_force, body_torque):
+    """Add the force ``f`` to vertex ``v``: to node ``v``'s ``force``, or to its body's
+    ``body_force`` with its moment ``r x f`` about the centre in ``body_torque``. Returns the
+    power of the force that holds a fixed or prescribed body's point on its path against
+    ``f``, ``-f . u`` (external work, W; 0 for a node or a free body)."""
+    if v >= 0:
+        force[v, 0] += fx
+        force[v, 1] += fy
+        force[v, 2] += fz
+        return 0.0
+    d = system.point_body[-1 - v]
+    _, _, _, ux, uy, uz, rx, ry, rz = _vertex(pos, vel, system, t, y, v)
+    push_body(body_force, body_torque, d, fx, fy, fz, rx, ry, rz)
+    if system.debris_motion[d] == FREE:
+        return 0.0
+    return -(fx * ux + fy * uy + fz * uz)
 
 
 @kernel
-def line_length(pos, system, line):
-    """The length ``s`` (m) of line ``line`` through the nodes at ``pos``."""
+def line_length(pos, vel, system, t, y, line):
+    """The length ``s`` (m) of line ``line`` at ``t``, the nodes at ``pos`` (``y`` the state,
+    for its body points)."""
     length = 0.0
     for seg in range(_segment_count(system, line)):
-        length += _segment(pos, system, line, seg)[5]
+        length += _segment(pos, vel, system, t, y, line, seg)[5]
     return length
 
 
 @kernel
-def line_forces(t, pos, vel, y, dydt, system, events, force, state):
-    """Add every line's tension to the nodes' ``force`` (module docstring); write
+def line_forces(t, pos, vel, y, dydt, system, events, force, body_force, body_torque, state):
+    """Add every line's tension to the nodes' ``force`` and its body points' ``body_force``
+    and ``body_torque`` (module docstring); write
     ``state[l] = (s, L, T)`` and an actuated winch's ``(L', v')`` into its block of ``dydt``
     (``y`` the state). Returns the power its damping dissipates,
     ``(T - k (s - L)) (s' - L')``, and the winches' power, ``-(T + k (s - L)^2 / (2 L)) L'``
     (external work: with the elastic energy ``k (s - L)^2 / 2`` of ``k = EA / L``, the line's
-    power on the nodes, ``-T s'``, is their sum less that energy's rate), both W."""
+    power on the nodes, ``-T s'``, is their sum less that energy's rate) with that of the
+    forces that hold a fixed or prescribed body's points (:func:`_pull`), both W."""
     dissipated = 0.0
     winch = 0.0
     for line in range(system.line_length.shape[0]):
@@ -143,11 +188,10 @@ def line_forces(t, pos, vel, y, dydt, system, events, force, state):
         length = 0.0
         rate = 0.0
         for seg in range(segments):
-            i, j, dx, dy, dz, d = _segment(pos, system, line, seg)
+            i, j, dx, dy, dz, d, r = _segment(pos, vel, system, t, y, line, seg)
             if d > 0.0:
                 length += d
-                rate += (dx * (vel[j, 0] - vel[i, 0]) + dy * (vel[j, 1] - vel[i, 1])
-                         + dz * (vel[j, 2] - vel[i, 2])) / d
+                rate += r
         natural, natural_rate = natural_length(system, events, line, t, y)
         k = system.line_ea[line] / natural
         elastic = 0.0
@@ -157,15 +201,13 @@ def line_forces(t, pos, vel, y, dydt, system, events, force, state):
             tension = max(0.0, elastic + system.beta * k * (rate - natural_rate))
         if tension > 0.0:
             for seg in range(segments):
-                i, j, dx, dy, dz, d = _segment(pos, system, line, seg)
+                i, j, dx, dy, dz, d, _ = _segment(pos, vel, system, t, y, line, seg)
                 if d > 0.0:
                     f = tension / d
-                    force[i, 0] += f * dx
-                    force[i, 1] += f * dy
-                    force[i, 2] += f * dz
-                    force[j, 0] -= f * dx
-                    force[j, 1] -= f * dy
-                    force[j, 2] -= f * dz
+                    winch += _pull(pos, vel, system, t, y, i, f * dx, f * dy, f * dz, force,
+                                   body_force, body_torque)
+                    winch += _pull(pos, vel, system, t, y, j, -(f * dx), -(f * dy),
+                                   -(f * dz), force, body_force, body_torque)
         dissipated += (tension - elastic) * (rate - natural_rate)
         winch -= (tension + 0.5 * elastic * (length - natural) / natural) * natural_rate
         state[line, 0] = length
@@ -215,5 +257,6 @@ def closing_events(t, y, system, events):
             events[EVENT_CLOSING_LOCKED] = locked
     if math.isnan(events[EVENT_MOUTH_CLOSED]):
         n = system.node_count
-        if line_length(y[: 3 * n].reshape((n, 3)), system, line) <= system.closing_length:
+        if line_length(y[: 3 * n].reshape((n, 3)), y[3 * n: 6 * n].reshape((n, 3)), system,
+                       t, y, line) <= system.closing_length:
             events[EVENT_MOUTH_CLOSED] = t

@@ -12,10 +12,10 @@ import math
 
 from . import kernel
 
-from .bodies import free_body_rates
+from .bodies import body_point, body_pose, free_body_rates, push_body, rotate
 from .contact import debris_forces, self_contact_forces
 from .layout import (ENERGY_BRISTLE_RESET, ENERGY_CONTACT_DISSIPATED, ENERGY_EXTERNAL_WORK,
-                     ENERGY_THREAD_DISSIPATED, INT_PAIR_COUNT, SCALAR_CONTACT_ENERGY,
+                     ENERGY_THREAD_DISSIPATED, FRAME_BODY, INT_PAIR_COUNT, SCALAR_CONTACT_ENERGY,
                      SCALAR_NEW_RATIO, SCALAR_TUNNEL_RATIO, bristle_offset, energy_offset,
                      velocity_offset)
 from .lines import line_forces
@@ -24,11 +24,16 @@ from .threads import thread_forces, thread_forces_parallel
 
 
 @kernel
-def external_forces(t, pos, vel, system, force):
+def external_forces(t, pos, vel, y, system, force, body_force, body_torque):
     """Add gravity ``m g``, the orbit's ``m a`` (``orbit.hill_acceleration``, where
-    ``system.mean_motion`` is not 0) and the applied forces active at ``t``, each in the world
-    frame or, where ``system.force_from[a] = j >= 0``, its first component along ``x_i - x_j``
-    (the chaser's thrust along its tether); return their power (W)."""
+    ``system.mean_motion`` is not 0) and the applied forces active at ``t``: on node
+    ``system.force_node[a]``, in the world frame or, where ``system.force_from[a] = j >= 0``,
+    its first component along ``x_i - x_j`` (the chaser's thrust along its tether); or, where
+    ``system.force_body[a] = d >= 0`` (a rigid chaser's thrust), on debris ``d`` at its point
+    ``system.force_point[a]`` (body frame), the law in the world frame or, where ``force_from[a]
+    = FRAME_BODY``, in the body's (``R(q) F`` at ``r = R(q) o``: ``body_force`` and the moment
+    ``r x R(q) F`` in ``body_torque``). Return their power (W; on a body ``F . (v + w x
+    r)``)."""
     gx, gy, gz = system.gravity[0], system.gravity[1], system.gravity[2]
     power = 0.0
     pos_count = pos.shape[0]
@@ -51,16 +56,27 @@ def external_forces(t, pos, vel, system, force):
             power += m * (ax * vel[i, 0] + ay * vel[i, 1] + az * vel[i, 2])
     for a in range(system.force_node.shape[0]):
         if system.force_start[a] <= t < system.force_end[a]:
-            i = system.force_node[a]
             dt = t - system.force_start[a]
             fx = system.force_value[a, 0] + system.force_rate[a, 0] * dt
             fy = system.force_value[a, 1] + system.force_rate[a, 1] * dt
             fz = system.force_value[a, 2] + system.force_rate[a, 2] * dt
+            d = system.force_body[a]
+            if d >= 0:
+                if system.force_from[a] == FRAME_BODY:
+                    qw, qx, qy, qz = body_pose(system, d, t, y)[3:]
+                    fx, fy, fz = rotate(qw, qx, qy, qz, fx, fy, fz)
+                _, _, _, ux, uy, uz, rx, ry, rz = body_point(
+                    system, d, t, y, system.force_point[a, 0], system.force_point[a, 1],
+                    system.force_point[a, 2])
+                push_body(body_force, body_torque, d, fx, fy, fz, rx, ry, rz)
+                power += fx * ux + fy * uy + fz * uz
+                continue
+            i = system.force_node[a]
             j = system.force_from[a]
             if j >= 0:  # the first component along x_i - x_j (the chaser's own frame)
                 ux, uy, uz = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2]
-                d = math.sqrt(ux * ux + uy * uy + uz * uz)
-                along = fx / d if d > 0.0 else 0.0
+                dist = math.sqrt(ux * ux + uy * uy + uz * uz)
+                along = fx / dist if dist > 0.0 else 0.0
                 fx, fy, fz = along * ux, along * uy, along * uz
             force[i, 0] += fx
             force[i, 1] += fy
@@ -89,6 +105,8 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
     work.scalars[SCALAR_TUNNEL_RATIO] = 0.0
     work.scalars[SCALAR_CONTACT_ENERGY] = 0.0
     work.ints[INT_PAIR_COUNT] = 0
+    work.body_force[:, :] = 0.0
+    work.body_torque[:, :] = 0.0
     beta = system.beta if split is None else 0.0
     if parallel is not None:
         p_thread = thread_forces_parallel(
@@ -99,10 +117,10 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
         p_thread = thread_forces(pos, vel, system.thread_i, system.thread_j,
                                  system.thread_rest_length, system.thread_stiffness, beta, force,
                                  work.tension)
-    p_ext = external_forces(t, pos, vel, system, force)
+    p_ext = external_forces(t, pos, vel, y, system, force, work.body_force, work.body_torque)
     if system.line_length.shape[0] > 0:
         p_line, p_winch = line_forces(t, pos, vel, y, dydt, system, mem.events, force,
-                                      work.line_state)
+                                      work.body_force, work.body_torque, work.line_state)
         p_thread += p_line
         p_ext += p_winch
     p_contact = 0.0

@@ -44,7 +44,10 @@ class System(NamedTuple):
     force_rate: np.ndarray           # (M, 3) N/s
     force_start: np.ndarray          # (M,) s
     force_end: np.ndarray            # (M,) s
-    force_from: np.ndarray           # (M,) int: -1, world frame; j: force[0] along x_i - x_j
+    force_from: np.ndarray           # (M,) int: -1, world frame; j: force[0] along x_i - x_j;
+    #                                  layout.FRAME_BODY: in the body's frame (force_body)
+    force_body: np.ndarray           # (M,) int: -1, on force_node; d: on debris d (a rigid chaser)
+    force_point: np.ndarray          # (M, 3) m, where on that body (body frame)
     debris_type: np.ndarray          # (D,) int
     debris_center: np.ndarray        # (D, 3) m
     debris_axis: np.ndarray          # (D, 3) unit
@@ -101,7 +104,9 @@ class System(NamedTuple):
     reopen_radius: float             # m
     # lines (lines.py): massless, tension-only, over frictionless pulleys at the nodes
     line_start: np.ndarray           # (Lc + 1,) int: line l's nodes are line_node[start[l]:start[l+1]]
-    line_node: np.ndarray            # (K,) int
+    line_node: np.ndarray            # (K,) int: a node, or -1 - p for the body point p
+    point_body: np.ndarray           # (P,) int: the debris a line's body point p is on
+    point_offset: np.ndarray         # (P, 3) m, where on it (body frame)
     line_closed: np.ndarray          # (Lc,) int: 1 where the line runs back to its first node
     line_ea: np.ndarray              # (Lc,) N, E A
     line_length: np.ndarray          # (Lc,) m, natural length L0 before the winch starts

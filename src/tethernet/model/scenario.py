@@ -213,10 +213,13 @@ class ThrustLaw(ForceLaw):
     chaser's own (``"tether"``: ``force = [F, 0, 0]``, ``F`` along the tether, from its first
     node to the chaser, so that ``F > 0`` pulls away from the net; the chaser's attitude held
     along it); with ``acceleration = true`` the law gives the chaser's acceleration (m/s^2,
-    ``rate`` m/s^3), times the chaser node's mass (its own and its share of the tether)."""
+    ``rate`` m/s^3), times the chaser node's mass (its own and its share of the tether). A
+    rigid chaser (``chaser.body``) is pushed at its ``point`` (m, body frame), the law in the
+    world frame or in the body's own (``"body"``), an acceleration times the body's mass."""
 
-    frame: Literal["world", "tether"] = "world"
+    frame: Literal["world", "tether", "body"] = "world"
     acceleration: bool = False
+    point: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m, body frame
 
 
 @dataclass(frozen=True)
@@ -226,7 +229,10 @@ class ChaserConfig:
     ``tether.length / 2`` above the tether's attachment) moving at ``velocity`` (m/s), pushed by
     ``thrust`` (:class:`ThrustLaw`); or, with ``motion = "prescribed"``, moving at its
     ``velocity`` whatever pulls on it (its own control holds it on that path: 0 holds
-    station; no force moves it, and it takes no thrust)."""
+    station; no force moves it, and it takes no thrust). With ``body = k`` the chaser is the
+    rigid body ``debris[k]`` instead (0-based; its shape, mass, inertia, pose and motion are
+    that entry's; the target is then the first other body), and the tether's winch line
+    starts at its ``tether_point`` (m, body frame)."""
 
     mass: float = field(default=500.0, metadata=POSITIVE)  # kg
     material: str = "aluminium"
@@ -234,6 +240,9 @@ class ChaserConfig:
     velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m/s
     thrust: list[ThrustLaw] = field(default_factory=list)
     motion: Literal["free", "prescribed"] = "free"
+    body: int | None = field(default=None, metadata=_check(lambda v: v >= 0,
+                                                           "a debris index >= 0"))
+    tether_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m, body frame
 
 
 @dataclass(frozen=True)
@@ -711,10 +720,10 @@ def _check_closing(c: ClosingConfig, node_count: int, materials) -> None:
     _check_actuator("closing.actuator", c.actuator)
 
 
-def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
+def _check_tether(t: TetherConfig, c: ChaserConfig, materials, debris) -> None:
     """The chaser only with a tether; materials known; the winch's lock length on the side of
-    its natural length it moves to; the thrust's vectors and windows; no thrust on a
-    prescribed chaser."""
+    its natural length it moves to; the thrust's vectors, frames and windows; no thrust on a
+    prescribed chaser; a rigid chaser's body (:func:`_check_chaser_body`)."""
     if not t.enabled:
         if c != ChaserConfig():
             raise ScenarioError("chaser is not allowed without tether.enabled = true: the "
@@ -741,9 +750,28 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
     if c.position is not None:
         _vector("chaser.position", c.position)
     _vector("chaser.velocity", c.velocity)
+    if c.body is not None:
+        _check_chaser_body(c, debris)
+    else:
+        _vector("chaser.tether_point", c.tether_point)
+        if any(c.tether_point):
+            raise ScenarioError(f"chaser.tether_point = {c.tether_point!r} is not allowed "
+                                "without chaser.body: a point-mass chaser holds its tether at "
+                                "its node (expected [0, 0, 0], or set chaser.body)")
     for k, f in enumerate(c.thrust):
         _vector(f"chaser.thrust[{k}].force", f.force)
         _vector(f"chaser.thrust[{k}].rate", f.rate)
+        _vector(f"chaser.thrust[{k}].point", f.point)
+        if c.body is None and (f.frame == "body" or any(f.point)):
+            given = "frame = 'body'" if f.frame == "body" else f"point = {f.point!r}"
+            raise ScenarioError(f"chaser.thrust[{k}].{given.split(' ')[0]} is not allowed "
+                                f"({given}) without chaser.body: a point-mass chaser has no "
+                                "body frame (expected frame 'world' or 'tether' and point "
+                                "[0, 0, 0], or set chaser.body)")
+        if c.body is not None and f.frame == "tether":
+            raise ScenarioError(f"chaser.thrust[{k}].frame = 'tether' is not allowed with "
+                                "chaser.body: a rigid chaser's own frame is its body's "
+                                "(expected 'world' or 'body')")
         for name in ("force", "rate"):
             if f.frame == "tether" and any(getattr(f, name)[1:]):
                 raise ScenarioError(f"chaser.thrust[{k}].{name} = {getattr(f, name)!r} is not "
@@ -756,6 +784,32 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials) -> None:
         raise ScenarioError("chaser.thrust is not allowed with chaser.motion = 'prescribed': "
                             "a prescribed chaser moves at its velocity whatever acts on it "
                             "(expected no thrust, or motion = 'free')")
+
+
+def _check_chaser_body(c: ChaserConfig, debris) -> None:
+    """A rigid chaser (``chaser.body = k``): ``debris[k]`` exists and is a body (not the
+    ground); the point-mass chaser's own fields are left as they are; thrust only on a free
+    body."""
+    k = c.body
+    if k >= len(debris):
+        raise ScenarioError(f"chaser.body = {k} is not allowed: expected the index of a "
+                            f"[[debris]] entry, 0 to {len(debris) - 1} (0-based)"
+                            if debris else f"chaser.body = {k} is not allowed: the scenario "
+                            "has no [[debris]] entry to be the chaser")
+    if debris[k].type == "ground":
+        raise ScenarioError(f"chaser.body = {k} is not allowed: debris[{k}] is the ground "
+                            "(expected a body: cylinder, sphere, box or mesh)")
+    _vector("chaser.tether_point", c.tether_point)
+    default = ChaserConfig()
+    for name in ("mass", "material", "position", "velocity", "motion"):
+        if getattr(c, name) != getattr(default, name):
+            raise ScenarioError(f"chaser.{name} = {getattr(c, name)!r} is not allowed with "
+                                f"chaser.body: the rigid chaser's {name} is debris[{k}]'s "
+                                "(set it there)")
+    if c.thrust and debris[k].motion != "free":
+        raise ScenarioError(f"chaser.thrust is not allowed with chaser.body = {k}: debris[{k}] "
+                            f"is {debris[k].motion!r} (expected motion = 'free', or no "
+                            "thrust)")
 
 
 def _check_orbit(o: OrbitConfig) -> None:
@@ -905,7 +959,7 @@ def validate(s: Scenario) -> Scenario:
                                 f"expected two known materials ({allowed})")
     node_count = s.net.sizes()[0]
     _check_closing(s.closing, node_count, mats)
-    _check_tether(s.tether, s.chaser, mats)
+    _check_tether(s.tether, s.chaser, mats, s.debris)
     if s.tether.enabled and s.tether.winch_trigger == "closing_locked" and not s.closing.enabled:
         raise ScenarioError("tether.winch_trigger = 'closing_locked' is not allowed without "
                             "closing.enabled = true: the drawstring never locks")

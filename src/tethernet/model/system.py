@@ -13,7 +13,7 @@ import numpy as np
 from ..kernels import bodies, geometry, laws
 from ..kernels import lines as lines_kernel
 from ..kernels.layout import (BODY_ANGULAR_VELOCITY, BODY_BLOCK, BODY_CENTER, BODY_ORIENTATION,
-                              BODY_VELOCITY, ENERGY_COUNT, WINCH_BLOCK, WINCH_LENGTH,
+                              BODY_VELOCITY, ENERGY_COUNT, FRAME_BODY, WINCH_BLOCK, WINCH_LENGTH,
                               body_offset, bristle_offset, energy_offset, state_size)
 from ..kernels.state import MeshArrays, MeshCache, System, net_parts, new_mesh_cache
 from .materials import Material, effective_shear_modulus, effective_young_modulus, pair_key
@@ -221,8 +221,10 @@ def assemble(s: Scenario, net: Net | None = None,
             tables["c_lin"][i, d] = (2.0 * s.contact.linear_damping_ratio
                                      * math.sqrt(net.node_mass[i] * k_lin))
 
-    bodies_shaped = [k for k, d in enumerate(s.debris) if d.type != "ground"]
-    # closure: the corner masses about the first body's axis (a net with corner masses)
+    bodies_shaped = [k for k, d in enumerate(s.debris)
+                     if d.type != "ground" and not (s.tether.enabled and k == s.chaser.body)]
+    # closure: the corner masses about the first body's axis (a net with corner masses), the
+    # target: a rigid chaser is none
     has_corners = net.nodes_per_side >= 2 and net.node_count >= net.nodes_per_side ** 2 + 4
     closure = bodies_shaped[0] if bodies_shaped and has_corners else -1
     closure_radius = shapes.closure_radius(s.debris[closure]) if closure >= 0 else 0.0
@@ -232,12 +234,12 @@ def assemble(s: Scenario, net: Net | None = None,
     closing_arrays = line_arrays(lines, 0 if closing is not None else -1,
                                  s.closing.mouth_length(), bodies_at + BODY_BLOCK * len(free))
     # the applied forces, then the chaser's thrust: (node, law, the node it points from or -1
-    # for the world frame, the factor of the law: 1, or the node's mass for an acceleration)
-    forces = [(f.node - 1, f, -1, 1.0) for f in s.applied_forces] + (
-        [(tether.chaser, f, int(tether.winch_nodes[1]) if f.frame == "tether" else -1,
-          float(net.node_mass[tether.chaser]) if f.acceleration else 1.0)
-         for f in s.chaser.thrust] if tether is not None else [])
+    # for the world frame, the factor of the law: 1, or the node's mass for an acceleration,
+    # the body it pushes or -1, where on it)
+    forces = [(f.node - 1, f, -1, 1.0, -1, (0.0, 0.0, 0.0)) for f in s.applied_forces] + (
+        chaser_thrust(s, net, tether) if tether is not None else [])
     m_forces = len(forces)
+    rigid = tether is not None and s.chaser.body is not None
 
     # self-contact candidates: pairs within (1 + skin)(R_i + R_j), refreshed as nodes move
     r_max = float(net.node_radius.max())
@@ -259,13 +261,18 @@ def assemble(s: Scenario, net: Net | None = None,
         mean_motion=float(s.orbit.rate()), orbit_origin=np.asarray(s.orbit.origin, dtype=float),
         orbit_axes=hill_axes(s.orbit),
         force_node=np.array([i for i, *_ in forces], dtype=np.int64),
-        force_value=np.array([np.multiply(f.force, m) for _, f, _, m in forces],
+        force_value=np.array([np.multiply(f.force, m) for _, f, _, m, *_ in forces],
                              dtype=float).reshape(m_forces, 3),
-        force_rate=np.array([np.multiply(f.rate, m) for _, f, _, m in forces],
+        force_rate=np.array([np.multiply(f.rate, m) for _, f, _, m, *_ in forces],
                             dtype=float).reshape(m_forces, 3),
         force_start=np.array([f.start for _, f, *_ in forces], dtype=float),
         force_end=np.array([f.end for _, f, *_ in forces], dtype=float),
-        force_from=np.array([j for _, _, j, _ in forces], dtype=np.int64),
+        force_from=np.array([j for _, _, j, *_ in forces], dtype=np.int64),
+        force_body=np.array([b for *_, b, _ in forces], dtype=np.int64),
+        force_point=np.array([p for *_, p in forces], dtype=float).reshape(m_forces, 3),
+        point_body=np.array([s.chaser.body] if rigid else [], dtype=np.int64),
+        point_offset=np.array([s.chaser.tether_point] if rigid else [],
+                              dtype=float).reshape(int(rigid), 3),
         **shaped, debris_slot_offset=d_offset, debris_slot_count=d_slots,
         debris_motion=d_motion, debris_block=d_block, debris_mass=d_mass, debris_inertia=d_inertia,
         debris_inverse_inertia=np.linalg.inv(d_inertia), debris_velocity=d_velocity,
@@ -346,6 +353,22 @@ class Line(NamedTuple):
         if self.rate == 0.0:
             return ()
         return (self.delay, self.delay + (self.length - self.lock) / self.rate)
+
+
+def chaser_thrust(s: Scenario, net: Net, tether: Tether) -> list[tuple]:
+    """The chaser's thrust laws as applied forces (node, law, the node its first component
+    points from or -1 (world frame) or FRAME_BODY, the law's factor, the body or -1, the body
+    point): on the chaser's node, in the world frame or along the tether; on a rigid chaser
+    (``chaser.body``), at its ``point``, in the world frame or its body's; an acceleration
+    times the node's, or the body's, mass (docs/model.md §14.7)."""
+    c = s.chaser
+    if c.body is not None:
+        return [(-1, f, FRAME_BODY if f.frame == "body" else -1,
+                 mass_of(s.debris[c.body]) if f.acceleration else 1.0, int(c.body),
+                 tuple(f.point)) for f in c.thrust]
+    return [(tether.chaser, f, int(tether.winch_nodes[1]) if f.frame == "tether" else -1,
+             float(net.node_mass[tether.chaser]) if f.acceleration else 1.0, -1,
+             (0.0, 0.0, 0.0)) for f in c.thrust]
 
 
 def _inverse_masses(s: Scenario, net: Net, tether: Tether | None) -> np.ndarray:
