@@ -269,6 +269,15 @@ def test_closing_input_is_checked(tmp_path):
         tethernet.run("capture-closing", {"integrator.method": "semi-implicit",
                                           "closing.actuator.time_constant": 1e-5},
                       out=tmp_path / "run")
+    with pytest.raises(ScenarioError, match=r"closing.pulley_friction = -0.1 .*>= 0"):
+        load_scenario({"name": "x", "closing": {"enabled": True, "pulley_friction": -0.1}})
+    with pytest.raises(ScenarioError, match=r"closing.slip_time = 0.0 .*> 0"):
+        load_scenario({"name": "x", "closing": {"enabled": True, "slip_time": 0.0}})
+    with pytest.raises(ScenarioError, match=r"closing.slip_time = 1e-05 s is not allowed with "
+                                            r"integrator.method = 'semi-implicit'"):
+        tethernet.run("capture-closing", {"integrator.method": "semi-implicit",
+                                          "closing.pulley_friction": 0.2,
+                                          "closing.slip_time": 1e-5}, out=tmp_path / "slip")
 
 
 @pytest.mark.parametrize("closing, said", [
@@ -300,3 +309,97 @@ def test_the_drawstring_closes_the_paper_capture_and_holds_it(tmp_path):
     assert ev["mouth_closed"] is not None and ev["closure"] < 4.81
     assert ev["reopen"] is None
     assert r.summary["energy_balance_error"] < 1e-4
+
+
+def test_the_pulleys_friction_by_hand():
+    """The 2 m square loop with pulley friction ``mu = 0.2`` (a square's corner turns the line
+    by ``phi = pi / 2``: the capstan bound ``exp(mu phi) = 1.3691``) and its segments' natural
+    lengths set to 1.95, 1.99, 1.98, 1.98 m (the drum at node 1 between the last and the
+    first): with ``k_j = EA / lambda_j`` the elastic tensions are 5638.8, 1105.1, 2221.3,
+    2221.3 N. At the pulley at node 2 the first segment's tension exceeds the bound on the
+    second's, and the line slips into the first at ``(T_0 - 1.3691 T_1) / ((k_0 + k_1) tau)``
+    = 18.478 m/s; at node 3 the third's exceeds it on the second's, 3.1969 m/s back; node 4's
+    segments are equal. Each node is pulled by its own two segments' tensions."""
+    model = _square(2.0, {"length": 7.9, "lock_length": 1.0, "pulley_friction": 0.2,
+                          "slip_time": 1e-3})
+    b = model.system.line_segment_block[0]
+    assert np.allclose(model.y0[b: b + 4], 7.9 / 4, rtol=1e-15)  # the deployed proportions
+    y = model.y0.copy()
+    natural = np.array([1.95, 1.99, 1.98, 1.98])
+    y[b: b + 4] = natural
+    dydt = evaluate_rhs(model, 0.0, y)
+    k = EA / natural
+    te = k * (2.0 - natural)
+    bound = math.exp(0.2 * math.pi / 2)
+    w1 = (te[0] - bound * te[1]) / ((k[0] + k[1]) * 1e-3)
+    w2 = -(te[2] - bound * te[1]) / ((k[1] + k[2]) * 1e-3)
+    assert w1 == pytest.approx(18.478, rel=1e-4) and w2 == pytest.approx(-3.1969, rel=1e-4)
+    assert np.allclose(dydt[b: b + 4], [w1, w2 - w1, -w2, 0.0], rtol=1e-9, atol=1e-12)
+    pos = model.y0[:12].reshape(4, 3)
+    force = dydt[12:24].reshape(4, 3) * 0.5
+    for node in range(4):  # segment node-1 -> node and node -> node+1
+        back, ahead = pos[node - 1] - pos[node], pos[(node + 1) % 4] - pos[node]
+        expected = (te[node - 1] * back / np.linalg.norm(back)
+                    + te[node] * ahead / np.linalg.norm(ahead))
+        assert np.allclose(force[node], expected, rtol=1e-12)
+
+
+def _reeled_loop(tmp_path, slip_time: float, integrator: dict | None = None, name="run"):
+    """The spinning 2 m square loop (2 rad/s) reeled in at 1 m/s from 0.05 s to 5 m over
+    pulleys with ``mu = 0.3``, no damping (the capstan bound is the elastic tension's)."""
+    model = _square(2.0, {"length": 7.8, "lock_length": 5.0, "rate": 1.0, "material": "cord",
+                          "trigger": "time", "delay": 0.05, "pulley_friction": 0.3,
+                          "slip_time": slip_time}, duration=2.5, interval=0.01,
+                    integrator=integrator)
+    pos = model.y0[:12].reshape(4, 3)
+    vel = model.y0[12:24].reshape(4, 3)
+    vel += 2.0 * np.stack([-pos[:, 1], pos[:, 0], 0 * pos[:, 0]], axis=1)
+    r = runner.run_model(model, tmp_path / name)
+    x = r.node_position
+    u = [x[:, (j + 1) % 4] - x[:, j] for j in range(4)]
+    u = [v / np.linalg.norm(v, axis=1)[:, None] for v in u]
+    # the bound exp(mu phi) at the pulleys of nodes 2, 3, 4 (between segments p - 1 and p)
+    bound = np.stack([np.exp(0.3 * np.arccos(np.clip(np.sum(u[p - 1] * u[p], axis=1), -1, 1)))
+                      for p in (1, 2, 3)], axis=1)
+    return r, bound
+
+
+def _excess(r, bound):
+    """How far each pulley's tensions go past the capstan bound (N; <= 0 within it)."""
+    t = r.line_tension
+    return np.maximum(t[:, :3] - bound * t[:, 1:], t[:, 1:] - bound * t[:, :3])
+
+
+@pytest.mark.parametrize("method", ["dopri5", "semi-implicit"])
+def test_a_loop_reeled_in_over_pulleys_with_friction(tmp_path, method):
+    """The spinning loop of the test above reeled in over pulleys with Coulomb friction
+    (``mu = 0.3``), the drum at node 1 taking the line in from its two segments. Coulomb's
+    bound: at every pulley and sample the tensions on either side are within ``exp(mu phi)``
+    of each other (``phi`` the corner's turn, measured), to 0.5 % of the peak tension with a
+    slip time of 1e-4 s (0.23 % measured: the regularised slip lags by about ``tau dT/dt``,
+    and ten times that at 1e-3 s); and the line slips, at the bound, at the pulleys beside the
+    drum for a quarter of the run or more. The forces are internal and along the segments:
+    the momentum stays (1e-12) and the angular momentum (1e-9); the energy balance, the
+    slip's dissipation booked with the damping's and the winch's work as external, to 1e-9
+    (the semi-implicit method's, at a 2e-5 s step, 1e-3)."""
+    semi = {"method": "semi-implicit", "semi_implicit": {"time_step": 2e-5}}
+    r, bound = _reeled_loop(tmp_path, 1e-4, semi if method == "semi-implicit" else None)
+    tension = r.line_tension
+    assert tension.shape == (len(r.time), 4) and tension.max() > 10.0
+    excess = _excess(r, bound)
+    assert excess.max() < 5e-3 * tension.max()
+    taut = np.all(tension > 0.0, axis=1)
+    ratio = np.log(tension[taut, :3] / tension[taut, 1:]) / np.log(bound[taut])
+    slipping = np.abs(ratio) > 0.99  # at the bound, either way
+    assert slipping[:, 0].mean() > 0.25 and slipping[:, 2].mean() > 0.25
+    m = 0.5
+    p = r.momentum
+    assert np.max(np.abs(p - p[0])) < 1e-12 * 4 * m * 2.9
+    x = r.node_position
+    h = (m * np.cross(x - x.mean(axis=1, keepdims=True), r.node_velocity)).sum(axis=1)
+    assert np.max(np.abs(h - h[0])) < 1e-9 * abs(h[0, 2])
+    assert r.summary["energy_balance_error"] < (1e-3 if method == "semi-implicit" else 1e-9)
+    assert r.energy[-1, 3] > 0.0  # the slip dissipated (no damping here)
+    if method == "dopri5":  # the bound's lag converges with the slip time
+        slower, slower_bound = _reeled_loop(tmp_path, 1e-3, name="slower")
+        assert 5.0 < _excess(slower, slower_bound).max() / excess.max() < 20.0

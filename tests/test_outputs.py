@@ -25,7 +25,8 @@ def test_catalogue_entries_are_complete():
     for name, f in SAMPLE_FIELDS.items():
         assert f.unit and f.description, name
         assert f.shape[0] == "K", name
-        assert all(d in ("N", "P", "D", "L") or isinstance(d, int) for d in f.shape[1:]), name
+        assert all(d in ("N", "P", "D", "L", "S") or isinstance(d, int)
+                   for d in f.shape[1:]), name
         np.dtype(f.dtype)
     assert len(ENERGY_TERMS) == 7 and {t.unit for t in ENERGY_TERMS.values()} == {"J"}
     assert SAMPLE_FIELDS["energy"].shape == ("K", 7)
@@ -39,7 +40,7 @@ def test_results_file_carries_the_catalogue(tmp_path):
     reader's events are the catalogue's."""
     scenario = load_scenario("capture")
     nodes, threads = 3, 2
-    sizes = {"N": nodes, "P": threads, "D": len(scenario.debris), "L": 1}
+    sizes = {"N": nodes, "P": threads, "D": len(scenario.debris), "L": 1, "S": 4}
     shapes = {name: (tuple(sizes.get(d, d) for d in f.shape[1:]), np.dtype(f.dtype))
               for name, f in SAMPLE_FIELDS.items()}
     net = {"node_mass": (np.ones(nodes), "kg")}

@@ -25,7 +25,8 @@ SAMPLE_BYTES = {
     "node_thread_force_peak": (0, 8, 0), "contact_force": (0, 24, 0),
     "friction_state": (0, 1, 0), "friction_limit": (0, 8, 0),
     "tangential_velocity": (0, 24, 0), "friction_force": (0, 24, 0), "energy": (56, 0, 0),
-    "momentum": (24, 0, 0), "contact_count": (16, 0, 0), "line_state": (24, 0, 0)}  # a line
+    "momentum": (24, 0, 0), "contact_count": (16, 0, 0), "line_state": (24, 0, 0),  # a line
+    "line_tension": (8, 0, 0)}  # a segment of a drawstring with pulley friction
 
 
 def _gb(nbytes: float) -> str:
@@ -68,7 +69,10 @@ def check_resources(s: Scenario, out: Path) -> None:
     nodes, threads = s.net.sizes()
     # line_state: per line, the drawstring's and the tether's winch
     lines = s.closing.enabled + s.tether.enabled
-    table = {**SAMPLE_BYTES, "line_state": tuple(b * lines for b in SAMPLE_BYTES["line_state"])}
+    c = s.closing
+    segments = (len(c.nodes) or 4) if c.enabled and c.pulley_friction > 0.0 else 0
+    table = {**SAMPLE_BYTES, "line_state": tuple(b * lines for b in SAMPLE_BYTES["line_state"]),
+             "line_tension": tuple(b * segments for b in SAMPLE_BYTES["line_tension"])}
 
     def row_bytes(names) -> int:
         return sum(fixed + nodes * per_node + threads * per_thread
@@ -105,8 +109,9 @@ def check_resources(s: Scenario, out: Path) -> None:
 
 def check_time_step(s: Scenario, net) -> None:
     """Refuse an ``integrator.semi_implicit.time_step`` beyond the threads' stability bound
-    ``2 / omega_max``, and an actuated winch whose time constant is at most half the step
-    (Heun's bound, ``h < 2 tau``): the results would be garbage, not a failure."""
+    ``2 / omega_max``, and an actuated winch whose time constant, or a drawstring's pulleys
+    whose slip time, is at most half the step (Heun's bound, ``h < 2 tau``): the results would
+    be garbage, not a failure."""
     if s.integrator.method != "semi-implicit":
         return
     omega = highest_natural_frequency_bound(net)
@@ -118,6 +123,11 @@ def check_time_step(s: Scenario, net) -> None:
             raise ScenarioError(f"{where}.time_constant = {a.time_constant:g} s is not allowed "
                                 f"with integrator.method = 'semi-implicit' at its step {h:.4g} "
                                 f"s: expected more than half the step, {h / 2.0:.4g} s")
+    c = s.closing
+    if c.enabled and c.pulley_friction > 0.0 and math.isfinite(h) and c.slip_time <= h / 2.0:
+        raise ScenarioError(f"closing.slip_time = {c.slip_time:g} s is not allowed with "
+                            f"integrator.method = 'semi-implicit' at its step {h:.4g} s: "
+                            f"expected more than half the step, {h / 2.0:.4g} s")
     if s.integrator.time_step is None:
         return
     if omega > 0.0 and s.integrator.time_step > 2.0 / omega:

@@ -39,7 +39,14 @@ def new_memory_and_work(model: Model, log_capacity: int | None = None):
     return (new_memory(n, slots, pair_capacity(n), log_capacity, candidate_capacity(n)),
             new_work(n, model.net.thread_count, slots, pair_capacity(n),
                      len(model.scenario.debris), len(model.system.line_length),
-                     meshes=bool(np.any(model.system.debris_mesh_root >= 0))))
+                     meshes=bool(np.any(model.system.debris_mesh_root >= 0)),
+                     segment_count=segment_tension_count(model.system)))
+
+
+def segment_tension_count(system) -> int:
+    """The segments of the lines with pulley friction, whose tensions are their own."""
+    return int(np.sum(np.diff(system.line_start)[system.line_segment_block >= 0]
+                      - 1 + system.line_closed[system.line_segment_block >= 0]))
 
 
 def time_step(model: Model) -> float:
@@ -115,7 +122,8 @@ def new_samples(model: Model, rows: int) -> Samples:
         momentum=z((rows, 3)), contact_count=z((rows, 2), np.int64),
         body_position=z((rows, d, 3)), body_orientation=z((rows, d, 4)),
         body_velocity=z((rows, d, 3)), body_angular_velocity=z((rows, d, 3)),
-        line_state=z((rows, len(model.system.line_length), 3)))
+        line_state=z((rows, len(model.system.line_length), 3)),
+        line_tension=z((rows, segment_tension_count(model.system))))
 
 
 def sample_rows(model: Model) -> int:

@@ -16,12 +16,15 @@ body blocks            :func:`body_offset`          (B, ``BODY_BLOCK``): centre 
 winch blocks           after the body blocks        (W, ``WINCH_BLOCK``): an actuated winch's
                                                     line's natural length ``L`` (m) and its
                                                     reel speed (m/s)
+segment blocks         after the winch blocks       a line with pulley friction: each of its
+                                                    segments' natural length (m)
 =====================  ===========================  ==========================================
 
 Each free debris has a block (bodies.py, docs/model.md §14); fixed and prescribed debris have
 none (their pose is a constant, or a law of time, of the run). Each line whose winch is a
 first-order actuator has a winch block (lines.py, docs/model.md §14.6, at
-``System.line_block``); an ideal winch has none (its natural length is a law of time).
+``System.line_block``); an ideal winch has none (its natural length is a law of time). Each
+line with friction at its pulleys has a segment block (``System.line_segment_block``).
 
 The offsets are kernels (numba inlines them); Python code (the assembly, ``model/system.py``)
 calls their ``py_func``, so both compute them from one definition.
@@ -147,7 +150,7 @@ def slot_index(node, slots_per_node, debris_slot_offset, face):
 
 
 def state_size(node_count: int, slots_per_node: int, body_count: int = 0,
-               winch_count: int = 0) -> int:
+               winch_count: int = 0, segment_count: int = 0) -> int:
     """Length of the state vector."""
     return (body_offset.py_func(node_count, slots_per_node) + BODY_BLOCK * body_count
-            + WINCH_BLOCK * winch_count)
+            + WINCH_BLOCK * winch_count + segment_count)

@@ -7,7 +7,10 @@ in turn, and back to the first where ``line_closed[l]``: a vertex ``v >= 0`` is 
 vertex ``v < 0`` the body point ``p = -1 - v``, the point ``System.point_offset[p]`` (body
 frame) of debris ``System.point_body[p]`` (a rigid chaser's winch, docs/model.md §14.7),
 which takes the line's force there, and its moment about the body's centre (``r x F``, into
-``Work.body_force``, ``body_torque``). Its length ``s`` is the sum of its segments' lengths. An ideal winch's natural length ``L(t)`` (:func:`natural_length`) stays
+``Work.body_force``, ``body_torque``). Its length ``s`` is the sum of its segments' lengths.
+Where ``line_segment_block[l] >= 0`` its pulleys hold it by Coulomb friction instead, each
+segment with its own natural length and tension (:func:`pulley_line_forces`); the rest of
+this docstring is the frictionless line's. An ideal winch's natural length ``L(t)`` (:func:`natural_length`) stays
 ``L0`` until the winch starts at ``t_s``, then changes at ``-rate`` until it reaches
 ``L_lock``, where it locks. An actuated winch (``line_block[l] >= 0``) has ``L`` and its reel
 speed ``v`` in the state: ``L' = v`` (0 at the lock, moving towards it) and ``tau v' = r - v``,
@@ -171,48 +174,163 @@ def line_length(pos, vel, system, t, y, line):
     return length
 
 
+@kernel(inline="always")
+def _stretched(pos, vel, system, t, y, line, seg, natural):
+    """Segment ``seg`` of line ``line`` (:func:`_segment`) at its own ``natural`` length
+    ``lambda``: with it, its stiffness ``k = EA / lambda`` and elastic tension ``k (d -
+    lambda)`` (0 where it is slack); both infinite where ``lambda`` has run out (<= 0: the run
+    then stops on a force that is not finite)."""
+    i, j, dx, dy, dz, d, rate = _segment(pos, vel, system, t, y, line, seg)
+    if natural <= 0.0:
+        return i, j, dx, dy, dz, d, rate, math.inf, math.inf
+    k = system.line_ea[line] / natural
+    elastic = k * (d - natural) if d > natural else 0.0
+    return i, j, dx, dy, dz, d, rate, k, elastic
+
+
+@kernel(inline="always")
+def _winch_share(system, line, seg, natural_rate):
+    """The part of ``L'`` that the winch, at the line's first node, takes from segment
+    ``seg``: half from each of a loop's segments beside it, all from an open line's first."""
+    if system.line_closed[line]:
+        last = _segment_count(system, line) - 1
+        if seg == 0 and last == 0:
+            return natural_rate
+        return 0.5 * natural_rate if seg == 0 or seg == last else 0.0
+    return natural_rate if seg == 0 else 0.0
+
+
 @kernel
-def line_forces(t, pos, vel, y, dydt, system, events, force, body_force, body_torque, state):
+def pulley_line_forces(t, pos, vel, y, dydt, system, line, natural_rate, force, body_force,
+                       body_torque, tensions):
+    """A line whose pulleys hold it by Coulomb friction (docs/model.md §14.6), its segments'
+    natural lengths ``lambda_j`` in its segment block of ``y``. The winch at its first node
+    changes them by its share of ``L'`` (:func:`_winch_share`); at every other node, a pulley
+    between segments ``a`` (in) and ``b`` (out) turning the line by ``phi`` (the angle between
+    them), the line slips where the capstan bound ``T_a <= exp(mu phi) T_b`` (or the reverse)
+    is exceeded, the elastic tensions' excess relaxing in the slip time ``tau``:
+
+        w = (T_a - exp(mu phi) T_b) / ((k_a + k_b) tau)  into a (> 0), the reverse alike,
+
+    ``lambda_a' += w``, ``lambda_b' -= w``. Each segment pulls its ends with ``T_j = max(0, k_j
+    (d_j - lambda_j) + beta k_j (d_j' - lambda_j'))`` (0 slack), written to ``tensions``
+    (``System.line_tension_at``). Returns the power dissipated (the damping's, and the slip's
+    ``sum_j h_j lambda_j'`` less the winch's share, ``h_j = T_j + k_j (d_j - lambda_j)^2 / (2
+    lambda_j)``), the winch's power ``-sum_j h_j`` times its share (with the holding power of
+    fixed or prescribed body points, :func:`_pull`), the line's length, the winch's tension
+    (the mean of the segments at it) and the elastic energy ``sum k_j (d_j - lambda_j)^2 /
+    2``."""
+    b = system.line_segment_block[line]
+    at = system.line_tension_at[line]
+    segments = _segment_count(system, line)
+    mu = system.line_friction[line]
+    tau = system.line_slip_time[line]
+    for seg in range(segments):
+        dydt[b + seg] = _winch_share(system, line, seg, natural_rate)
+    for p in range(1, segments):
+        _, _, ax, ay, az, da, _, ka, ta = _stretched(pos, vel, system, t, y, line, p - 1,
+                                                     y[b + p - 1])
+        _, _, bx, by, bz, db, _, kb, tb = _stretched(pos, vel, system, t, y, line, p, y[b + p])
+        phi = 0.0
+        if da > 0.0 and db > 0.0:
+            phi = math.acos(min(1.0, max(-1.0, (ax * bx + ay * by + az * bz) / (da * db))))
+        bound = math.exp(mu * phi)
+        w = 0.0
+        if ta > bound * tb:
+            w = (ta - bound * tb) / ((ka + kb) * tau)
+        elif tb > bound * ta:
+            w = -(tb - bound * ta) / ((ka + kb) * tau)
+        dydt[b + p - 1] += w
+        dydt[b + p] -= w
+    dissipated = 0.0
+    winch = 0.0
+    length = 0.0
+    energy = 0.0
+    for seg in range(segments):
+        natural = y[b + seg]
+        natural_rate_seg = dydt[b + seg]
+        i, j, dx, dy, dz, d, rate, k, elastic = _stretched(pos, vel, system, t, y, line, seg,
+                                                           natural)
+        length += d
+        tension = 0.0
+        h = 0.0
+        if d > natural:
+            tension = max(0.0, elastic + system.beta * k * (rate - natural_rate_seg))
+            energy += 0.5 * elastic * (d - natural)
+            h = tension + 0.5 * elastic * (d - natural) / natural
+        tensions[at + seg] = tension
+        if tension > 0.0:
+            f = tension / d
+            winch += _pull(pos, vel, system, t, y, i, f * dx, f * dy, f * dz, force,
+                           body_force, body_torque)
+            winch += _pull(pos, vel, system, t, y, j, -(f * dx), -(f * dy), -(f * dz), force,
+                           body_force, body_torque)
+        share = _winch_share(system, line, seg, natural_rate)
+        dissipated += (tension - elastic) * (rate - natural_rate_seg)
+        dissipated += h * (natural_rate_seg - share)
+        winch -= h * share
+    drum = tensions[at]
+    if system.line_closed[line] and segments > 1:
+        drum = 0.5 * (tensions[at] + tensions[at + segments - 1])
+    return dissipated, winch, length, drum, energy
+
+
+@kernel
+def line_forces(t, pos, vel, y, dydt, system, events, force, body_force, body_torque, state,
+                tensions):
     """Add every line's tension to the nodes' ``force`` and its body points' ``body_force``
-    and ``body_torque`` (module docstring); write
-    ``state[l] = (s, L, T)`` and an actuated winch's ``(L', v')`` into its block of ``dydt``
-    (``y`` the state). Returns the power its damping dissipates,
-    ``(T - k (s - L)) (s' - L')``, and the winches' power, ``-(T + k (s - L)^2 / (2 L)) L'``
-    (external work: with the elastic energy ``k (s - L)^2 / 2`` of ``k = EA / L``, the line's
-    power on the nodes, ``-T s'``, is their sum less that energy's rate) with that of the
-    forces that hold a fixed or prescribed body's points (:func:`_pull`), both W."""
+    and ``body_torque`` (module docstring); write ``state[l] = (s, L, T, E)``, ``E`` its elastic
+    energy ``k (s - L)^2 / 2``, and an actuated winch's ``(L', v')`` into its block of ``dydt``
+    (``y`` the state); a line with pulley friction is :func:`pulley_line_forces`'s. Returns
+    the power its damping dissipates, ``(T - k (s - L)) (s' - L')``, and the winches' power,
+    ``-(T + k (s - L)^2 / (2 L)) L'`` (external work: with the elastic energy ``k (s - L)^2 /
+    2`` of ``k = EA / L``, the line's power on the nodes, ``-T s'``, is their sum less that
+    energy's rate) with that of the forces that hold a fixed or prescribed body's points
+    (:func:`_pull`), both W."""
     dissipated = 0.0
     winch = 0.0
     for line in range(system.line_length.shape[0]):
-        segments = _segment_count(system, line)
-        length = 0.0
-        rate = 0.0
-        for seg in range(segments):
-            i, j, dx, dy, dz, d, r = _segment(pos, vel, system, t, y, line, seg)
-            if d > 0.0:
-                length += d
-                rate += r
-        natural, natural_rate = natural_length(system, events, line, t, y)
-        k = system.line_ea[line] / natural
-        elastic = 0.0
-        tension = 0.0
-        if length > natural:
-            elastic = k * (length - natural)
-            tension = max(0.0, elastic + system.beta * k * (rate - natural_rate))
-        if tension > 0.0:
+        if system.line_segment_block[line] >= 0:
+            natural, natural_rate = natural_length(system, events, line, t, y)
+            d_line, w_line, length, tension, energy = pulley_line_forces(
+                t, pos, vel, y, dydt, system, line, natural_rate, force, body_force,
+                body_torque, tensions)
+            dissipated += d_line
+            winch += w_line
+        else:
+            segments = _segment_count(system, line)
+            length = 0.0
+            rate = 0.0
             for seg in range(segments):
-                i, j, dx, dy, dz, d, _ = _segment(pos, vel, system, t, y, line, seg)
+                i, j, dx, dy, dz, d, r = _segment(pos, vel, system, t, y, line, seg)
                 if d > 0.0:
-                    f = tension / d
-                    winch += _pull(pos, vel, system, t, y, i, f * dx, f * dy, f * dz, force,
-                                   body_force, body_torque)
-                    winch += _pull(pos, vel, system, t, y, j, -(f * dx), -(f * dy),
-                                   -(f * dz), force, body_force, body_torque)
-        dissipated += (tension - elastic) * (rate - natural_rate)
-        winch -= (tension + 0.5 * elastic * (length - natural) / natural) * natural_rate
+                    length += d
+                    rate += r
+            natural, natural_rate = natural_length(system, events, line, t, y)
+            k = system.line_ea[line] / natural
+            elastic = 0.0
+            tension = 0.0
+            if length > natural:
+                elastic = k * (length - natural)
+                tension = max(0.0, elastic + system.beta * k * (rate - natural_rate))
+            if tension > 0.0:
+                for seg in range(segments):
+                    i, j, dx, dy, dz, d, _ = _segment(pos, vel, system, t, y, line, seg)
+                    if d > 0.0:
+                        f = tension / d
+                        winch += _pull(pos, vel, system, t, y, i, f * dx, f * dy, f * dz,
+                                       force, body_force, body_torque)
+                        winch += _pull(pos, vel, system, t, y, j, -(f * dx), -(f * dy),
+                                       -(f * dz), force, body_force, body_torque)
+            dissipated += (tension - elastic) * (rate - natural_rate)
+            winch -= (tension + 0.5 * elastic * (length - natural) / natural) * natural_rate
+            stretch = length - natural
+            energy = 0.5 * system.line_ea[line] / natural * stretch * stretch if stretch > 0.0 \
+                else 0.0
         state[line, 0] = length
         state[line, 1] = natural
         state[line, 2] = tension
+        state[line, 3] = energy
         b = system.line_block[line]
         if b >= 0:
             command = winch_command(system, events, line, t, natural, tension)
@@ -224,12 +342,10 @@ def line_forces(t, pos, vel, y, dydt, system, events, force, body_force, body_to
 
 @kernel
 def line_elastic_energy(state, system):
-    """``sum k (s - L)^2 / 2`` over the lines (J), from their ``state`` (:func:`line_forces`)."""
+    """The lines' elastic energy (J), from their ``state`` (:func:`line_forces`)."""
     energy = 0.0
     for line in range(state.shape[0]):
-        stretch = state[line, 0] - state[line, 1]
-        if stretch > 0.0:
-            energy += 0.5 * system.line_ea[line] / state[line, 1] * stretch * stretch
+        energy += state[line, 3]
     return energy
 
 

@@ -120,7 +120,8 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
     p_ext = external_forces(t, pos, vel, y, system, force, work.body_force, work.body_torque)
     if system.line_length.shape[0] > 0:
         p_line, p_winch = line_forces(t, pos, vel, y, dydt, system, mem.events, force,
-                                      work.body_force, work.body_torque, work.line_state)
+                                      work.body_force, work.body_torque, work.line_state,
+                                      work.line_tension)
         p_thread += p_line
         p_ext += p_winch
     p_contact = 0.0

@@ -121,6 +121,10 @@ class System(NamedTuple):
     line_gain: np.ndarray            # (Lc,) m/s per N (tension control)
     line_max_rate: np.ndarray        # (Lc,) m/s, the reel speed's limit
     line_max_force: np.ndarray       # (Lc,) N, the tension above which it does not reel in
+    line_friction: np.ndarray        # (Lc,) mu at its pulleys, 0: frictionless
+    line_slip_time: np.ndarray       # (Lc,) s, in which an excess over the capstan bound slips
+    line_segment_block: np.ndarray   # (Lc,) int: its segments' natural lengths in y, -1: none
+    line_tension_at: np.ndarray      # (Lc,) int: its segments' tensions in Work.line_tension
     closing_line: int                # the closing mechanism's line, -1: none
     closing_length: float            # m: the mouth is closed at this line length
 
@@ -201,7 +205,9 @@ class Work(NamedTuple):
     part_power: np.ndarray           # (PARTS,) the threads' power, part by part (threads.py)
     body_force: np.ndarray           # (D, 3) N: the contacts' force on each debris body
     body_torque: np.ndarray          # (D, 3) N m: their torque about the body's centre
-    line_state: np.ndarray           # (Lc, 3) each line's length, natural length (m), tension (N)
+    line_state: np.ndarray           # (Lc, 4) each line's length, natural length (m), tension
+    #                                  (N), elastic energy (J)
+    line_tension: np.ndarray         # (S,) N, each segment's of the lines with pulley friction
     # each node-mesh slot's nearby triangles (geometry.mesh_contact); (N S, 0) without a mesh
     cache_origin: np.ndarray         # (N S, 3) m, body frame: where the slot's list was made
     cache_count: np.ndarray          # (N S,) int: triangles in it; -1 none, -2 too many
@@ -310,7 +316,8 @@ def new_mesh_cache(slots: int, meshes: bool) -> dict[str, np.ndarray]:
 
 
 def new_work(node_count: int, thread_count: int, slots_per_node: int, pair_capacity: int,
-             debris_count: int, line_count: int = 0, meshes: bool = False) -> Work:
+             debris_count: int, line_count: int = 0, meshes: bool = False,
+             segment_count: int = 0) -> Work:
     from .broadphase import table_size
 
     n, ns, c = node_count, node_count * slots_per_node, pair_capacity
@@ -325,5 +332,6 @@ def new_work(node_count: int, thread_count: int, slots_per_node: int, pair_capac
         pair_fn=z(c), scalars=z(8), ints=z(8, np.int64), merge_key=z(c, np.int64),
         merge_order=z(c, np.int64), merge_new_key=z(c, np.int64), merge_seen=z(c, np.bool_),
         merge_float=z((c, 6)), part_power=z(NET_PARTS), body_force=z((debris_count, 3)),
-        body_torque=z((debris_count, 3)), line_state=z((line_count, 3)),
+        body_torque=z((debris_count, 3)), line_state=z((line_count, 4)),
+        line_tension=z(segment_count),
         **new_mesh_cache(ns, meshes))

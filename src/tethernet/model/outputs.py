@@ -3,8 +3,8 @@ energy term, with its unit and meaning. The results file (``results.py``), the s
 ``output.record`` check and the figures read them from here.
 
 Shapes are written with ``K`` samples, ``N`` nodes (net nodes, then the four corner masses),
-``P`` threads, ``D`` debris and ``L`` lines, in numpy's axis order (MATLAB's ``h5read`` returns the
-reverse). Nodes are numbered from 1 in every value (``body_a``, the threads' ends); arrays are indexed from 0.
+``P`` threads, ``D`` debris, ``L`` lines and ``S`` the segments of the lines with pulley
+friction, in numpy's axis order (MATLAB's ``h5read`` returns the reverse). Nodes are numbered from 1 in every value (``body_a``, the threads' ends); arrays are indexed from 0.
 
 Plain data, standard library only: importing it loads neither numpy nor the kernels.
 """
@@ -90,6 +90,9 @@ SAMPLE_FIELDS: dict[str, SampleField] = {
                                          ("K", "D", 3), "f8", debris_only=True),
     "line_state": SampleField("m, m, N", "each line's (the closing drawstring's) length, "
                                          "natural length and tension", ("K", "L", 3), "f8"),
+    "line_tension": SampleField("N", "each segment's tension of the lines with pulley "
+                                     "friction (the drawstring's, from its first node)",
+                                ("K", "S"), "f8"),
 }
 
 

@@ -177,7 +177,10 @@ class ClosingConfig:
     with tension control and limits (:class:`WinchActuator`). Its natural length before that is ``length`` (m; unset: the loop's length in the fully
     deployed net, so that it is slack until the net has opened). The mouth counts as closed
     (event ``mouth_closed``) once the loop is at most ``closed_length`` long (m; unset: 1.5
-    times ``lock_length``)."""
+    times ``lock_length``). With ``pulley_friction`` mu > 0 the pulleys hold the line by
+    Coulomb friction (the capstan relation, regularised: an excess over the bound relaxes by
+    slip in ``slip_time`` s), and the winch is at the loop's first node (docs/model.md
+    §14.6; the default 10 us holds the bound to a few per cent in the paper's capture)."""
 
     enabled: bool = False
     nodes: list[int] = field(default_factory=list)
@@ -190,6 +193,8 @@ class ClosingConfig:
     lock_length: float = field(default=4.0, metadata=POSITIVE)  # m
     closed_length: float | None = field(default=None, metadata=POSITIVE)  # m
     actuator: WinchActuator = field(default_factory=WinchActuator)
+    pulley_friction: float = field(default=0.0, metadata=NON_NEGATIVE)
+    slip_time: float = field(default=1e-5, metadata=POSITIVE)  # s
 
     def mouth_length(self) -> float:
         """The loop's length (m) at which the mouth counts as closed."""

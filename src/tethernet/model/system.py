@@ -304,7 +304,8 @@ def assemble(s: Scenario, net: Net | None = None,
     if not allow_initial_contact:
         _check_initial_overlap(s, system, pos)
     size = state_size(n, slots_per_node, len(free),
-                      int(np.count_nonzero(closing_arrays["line_block"] >= 0)))
+                      int(np.count_nonzero(closing_arrays["line_block"] >= 0)),
+                      sum(len(x.shares) for x in lines if x.friction > 0.0))
     bristle_at = bristle_offset.py_func(n)
     energy_at = energy_offset.py_func(n, slots_per_node)
     y0 = np.zeros(size)
@@ -320,6 +321,9 @@ def assemble(s: Scenario, net: Net | None = None,
     for line, b in zip(lines, closing_arrays["line_block"]):
         if b >= 0:  # an actuated winch starts at its natural length, at rest
             y0[b + WINCH_LENGTH] = line.length
+    for line, b in zip(lines, closing_arrays["line_segment_block"]):
+        if b >= 0:  # the segments' natural lengths
+            y0[b: b + len(line.shares)] = line.shares
     atol = np.full(size, s.integrator.atol)
     atol[bristle_at: energy_at] = s.integrator.bristle_atol
     atol[energy_at: energy_at + ENERGY_COUNT] = s.integrator.energy_atol
@@ -342,6 +346,9 @@ class Line(NamedTuple):
     delay: float
     lock: float
     actuator: WinchActuator
+    friction: float = 0.0                  # mu at its pulleys (0: frictionless)
+    slip_time: float = 1e-5                # s
+    shares: np.ndarray | None = None       # its segments' natural lengths at the start (m)
 
     def law_times(self) -> tuple[float, ...]:
         """The law's breakpoints (s) where they are known in advance (a time trigger): its
@@ -397,8 +404,13 @@ def closing_line(s: Scenario, net: Net, materials: dict[str, Material]) -> Line 
         raise ScenarioError(f"closing.lock_length = {c.lock_length!r} is not allowed: expected "
                             f"less than the drawstring's natural length, {length:.4g} m (the "
                             "loop's length in the deployed net; or set closing.length)")
+    # its segments' natural lengths in the deployed net's proportions (equal where it has none)
+    segments = np.linalg.norm(np.diff(loop, axis=0), axis=1)
+    shares = (length * segments / segments.sum() if segments.sum() > 0.0
+              else np.full(len(segments), length / len(segments)))
     return Line(nodes, True, materials[c.material].young_modulus * math.pi * c.radius ** 2,
-                float(length), c.rate, c.trigger, c.delay, c.lock_length, c.actuator)
+                float(length), c.rate, c.trigger, c.delay, c.lock_length, c.actuator,
+                float(c.pulley_friction), float(c.slip_time), shares)
 
 
 def winch_line(s: Scenario, tether: Tether | None) -> Line | None:
@@ -413,10 +425,19 @@ def winch_line(s: Scenario, tether: Tether | None) -> Line | None:
 def line_arrays(lines: list[Line], closing: int, closing_length: float,
                 winch_at: int) -> dict:
     """The System's ``line_*`` arrays of ``lines`` and its ``closing_*`` fields; the actuated
-    winches' blocks follow one another in the state from ``winch_at``."""
+    winches' blocks follow one another in the state from ``winch_at``, then the segment blocks
+    of the lines with pulley friction (one natural length per segment)."""
     actuated = np.array([x.actuator.actuated() for x in lines], bool)
     block = np.full(len(lines), -1, np.int64)
     block[actuated] = winch_at + WINCH_BLOCK * np.arange(actuated.sum(), dtype=np.int64)
+    segment_block = np.full(len(lines), -1, np.int64)
+    tension_at = np.full(len(lines), -1, np.int64)
+    at = winch_at + WINCH_BLOCK * int(actuated.sum())
+    for k, x in enumerate(lines):
+        if x.friction > 0.0:
+            segment_block[k] = at
+            tension_at[k] = at - segment_block[segment_block >= 0][0]
+            at += len(x.shares)
     a = [x.actuator for x in lines]
     return {"line_start": np.concatenate([[0], np.cumsum([len(x.nodes) for x in lines])
                                           ]).astype(np.int64),
@@ -437,6 +458,9 @@ def line_arrays(lines: list[Line], closing: int, closing_length: float,
             "line_gain": np.array([x.gain for x in a], float),
             "line_max_rate": np.array([x.max_rate for x in a], float),
             "line_max_force": np.array([x.max_force for x in a], float),
+            "line_friction": np.array([x.friction for x in lines], float),
+            "line_slip_time": np.array([x.slip_time for x in lines], float),
+            "line_segment_block": segment_block, "line_tension_at": tension_at,
             "closing_line": int(closing), "closing_length": float(closing_length)}
 
 

@@ -78,6 +78,7 @@ class Samples(NamedTuple):
     body_velocity: np.ndarray    # (K, D, 3) m/s
     body_angular_velocity: np.ndarray  # (K, D, 3) rad/s, world frame
     line_state: np.ndarray       # (K, Lc, 3) each line's length, natural length (m), tension (N)
+    line_tension: np.ndarray     # (K, S) N, the segments' of the lines with pulley friction
 
 
 @kernel(inline="always")
@@ -262,6 +263,8 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel, shaped):
         for line in range(work.line_state.shape[0]):
             for c in range(3):
                 smp.line_state[row, line, c] = work.line_state[line, c]
+        for seg in range(work.line_tension.shape[0]):
+            smp.line_tension[row, seg] = work.line_tension[seg]
     smp.energy[row, SAMPLE_CONTACT_ELASTIC] = contact_energy
     for e in range(ENERGY_COUNT):
         smp.energy[row, SAMPLE_ACCUMULATED + e] = y[e_at + e]

@@ -26,8 +26,8 @@ is the splitting
   (:func:`contact_step_limit`) to ``h (omega + c / m) <= contact_resolution`` (default 0.25:
   an impact's half period in about 13 steps; its restitution within 2 % at 0.5 to 3 m/s,
   0.4 % at 0.1, against 7 % at 0.5, the error falling as ``h^2``). The energies' rates are
-  integrated by the trapezoidal rule, and the actuated winches' blocks (lines.py) by Heun's
-  method (:func:`step_winches`).
+  integrated by the trapezoidal rule, and the actuated winches' and the pulleys' blocks
+  (lines.py) by Heun's method (:func:`step_winches`).
 * ``F`` each node-debris contact's friction as an impulse, implicit (below).
 * ``D`` the threads' damping ``beta k`` alone, at fixed positions, by Runge-Kutta-Chebyshev
   (rkc.py, as for ``dopri5-rkc``), one sub-flow over the whole step after it; a thread
@@ -414,18 +414,29 @@ def correct_bodies(y_new, y_cur, f, f_new, h, system):
 
 @kernel
 def step_winches(predict, y_new, y_cur, f, f_new, h, system):
-    """The actuated winches' blocks (``System.line_block``) by Heun's method: the predicted
-    ``y_n + h f_n``, then ``y_n + h/2 (f_n + f_(n+1))`` (second order; stable for ``h <
-    2 tau``)."""
+    """The actuated winches' blocks (``System.line_block``) and the segment blocks of the lines
+    with pulley friction (``System.line_segment_block``) by Heun's method: the predicted ``y_n
+    + h f_n``, then ``y_n + h/2 (f_n + f_(n+1))`` (second order; stable for ``h < 2 tau``, the
+    winch's time constant or the pulleys' slip time)."""
     for line in range(system.line_block.shape[0]):
         b = system.line_block[line]
-        if b < 0:
-            continue
-        for c in range(b, b + WINCH_BLOCK):
-            if predict:
-                y_new[c] = y_cur[c] + h * f[c]
-            else:
-                y_new[c] = y_cur[c] + 0.5 * h * (f[c] + f_new[c])
+        if b >= 0:
+            _heun(predict, y_new, y_cur, f, f_new, h, b, b + WINCH_BLOCK)
+        b = system.line_segment_block[line]
+        if b >= 0:
+            count = system.line_start[line + 1] - system.line_start[line] - 1 \
+                + system.line_closed[line]
+            _heun(predict, y_new, y_cur, f, f_new, h, b, b + count)
+
+
+@kernel(inline="always")
+def _heun(predict, y_new, y_cur, f, f_new, h, first, end):
+    """Heun's predictor (``predict``) or corrector over ``y[first:end]``."""
+    for c in range(first, end):
+        if predict:
+            y_new[c] = y_cur[c] + h * f[c]
+        else:
+            y_new[c] = y_cur[c] + 0.5 * h * (f[c] + f_new[c])
 
 
 @kernel
