@@ -64,10 +64,13 @@ def test_figure_names_match_the_paper():
 
 
 def test_the_lines_figure(capture, tmp_path):
-    """A run with a drawstring and a tether gets the lines' figure among its standard ones,
-    drawn from partial reads; a run without lines is refused with the reason."""
-    r = tethernet.run("capture-tow", overrides={"duration": 0.3, "output.interval": 0.01},
+    """A run with a drawstring (here with pulley friction: its segments' tensions too) and a
+    tether gets the lines' figure among its standard ones, drawn from partial reads; a run
+    without lines is refused with the reason."""
+    r = tethernet.run("capture-tow", overrides={"duration": 0.3, "output.interval": 0.01,
+                                                "closing.pulley_friction": 0.2},
                       out=tmp_path / "tow")
+    assert r.line_tension.shape == (len(r.time), 4)
     assert_png(plots.make_figure("lines", Guarded(r.path), tmp_path / "lines.png",
                                  window=(0.0, 0.2)))
     with warnings.catch_warnings():

@@ -271,8 +271,8 @@ def test_towing_a_captured_free_body(tmp_path):
     """``capture-tow``: the net on its tether captures the free 153 kg shell, the drawstring
     closes it, and from 6 s the 200 kg chaser thrusts 20 N away from it: the slack tether
     snaps taut and tows net and body (the body moves along +Z, faster than 1 m/s, by the end),
-    the body stays enclosed, and the metrics give the tether's peak tension (about 2 kN) and
-    the chaser's distance."""
+    the body stays enclosed, and the metrics give the tether's peak tension (about 2 kN), the
+    chaser's distance, the drawstring's closing of the mouth and its peak tension."""
     from tethernet.campaign.metrics import run_metrics
 
     r = tethernet.run("capture-tow", out=tmp_path)
@@ -280,6 +280,8 @@ def test_towing_a_captured_free_body(tmp_path):
     assert m["captured"] and r.events["mouth_closed"] is not None
     assert r.body_velocity[-1, 0, 2] > 1.0  # towed away from where the net pushed it
     assert m["peak_tether_tension_N"] > 500.0 and 5.0 < m["chaser_distance_m"] < 25.0
+    assert m["mouth_closed_s"] == r.events["mouth_closed"]
+    assert m["peak_drawstring_tension_N"] == r.line_state[:, 0, 2].max() > 1.0
     assert r.summary["energy_balance_error"] < 1e-3
 
 
@@ -361,10 +363,11 @@ def test_a_rigid_chasers_input_is_checked():
     with pytest.raises(ScenarioError, match=r"frame = 'tether' is not allowed with chaser.body"):
         load_scenario({**base, "debris": [CUBE], "chaser": {
             "body": 0, "thrust": [{"force": [1.0, 0.0, 0.0], "frame": "tether"}]}})
-    with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].frame is not allowed "
-                                            r"\(frame = 'body'\) without chaser.body"):
+    with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].frame = 'body' is not "
+                                            r"allowed without chaser.body"):
         load_scenario({**base, "chaser": {"thrust": [{"force": [1.0, 0, 0], "frame": "body"}]}})
-    with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].point is not allowed"):
+    with pytest.raises(ScenarioError, match=r"chaser.thrust\[0\].point = \[0.0, 1.0, 0.0\] is not "
+                                            r"allowed"):
         load_scenario({**base, "chaser": {"thrust": [{"force": [1.0, 0, 0],
                                                       "point": [0, 1.0, 0]}]}})
     with pytest.raises(ScenarioError, match=r"chaser.tether_point = \[0.0, 0.0, 1.0\] is not "

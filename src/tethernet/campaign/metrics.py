@@ -67,6 +67,7 @@ METRIC_COLUMNS = ("first_contact_s", "closure_s", "reopen_s", "closed", "enclose
                   "held",
                   "capture_index", "centre_depth_m", "hull_volume_ratio", "opening_ratio",
                   "peak_thread_tension_N", "peak_tether_tension_N", "chaser_distance_m",
+                  "mouth_closed_s", "peak_drawstring_tension_N",
                   "peak_contact_force_N", "peak_self_contact_force_N",
                   "contact_count", "steps_accepted", "simulated_time_s",
                   "energy_balance_error", "integration_time_s", "compile_time_s")
@@ -214,6 +215,12 @@ def run_metrics(results) -> dict[str, Any]:
             at = (last[chaser] if chaser is not None
                   else debris_at(results, -1)[scenario.chaser.body].center)
             out["chaser_distance_m"] = float(np.linalg.norm(np.subtract(at, center)))
+    out["mouth_closed_s"] = _none_nan(ev["mouth_closed"])
+    out["peak_drawstring_tension_N"] = math.nan
+    if scenario.closing.enabled:  # its first line; with pulley friction, its every segment
+        out["peak_drawstring_tension_N"] = (
+            _peak(results, "line_tension") if "line_tension" in results.sample_names
+            else _peak(results, "line_state", (0, 2)))
     events = results.contact_events
     force, debris = events["peak_normal_force"], events["debris"]
     out["peak_contact_force_N"] = float(np.max(force[debris >= 0], initial=0.0))

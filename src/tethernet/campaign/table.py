@@ -24,6 +24,7 @@ from .metrics import BOOL_COLUMNS, INT_COLUMNS, METRIC_COLUMNS
 
 UNITS = {"first_contact_s": "s", "closure_s": "s", "reopen_s": "s", "centre_depth_m": "m",
          "peak_thread_tension_N": "N", "peak_tether_tension_N": "N", "chaser_distance_m": "m",
+         "mouth_closed_s": "s", "peak_drawstring_tension_N": "N",
          "peak_contact_force_N": "N",
          "peak_self_contact_force_N": "N", "simulated_time_s": "s", "integration_time_s": "s",
          "compile_time_s": "s", "wall_time_s": "s", "capture_index": "1",
@@ -45,6 +46,9 @@ DESCRIPTIONS = {
     "peak_thread_tension_N": "largest sampled thread tension",
     "peak_tether_tension_N": "largest sampled tension of the tether and its winch (nan: none)",
     "chaser_distance_m": "distance from the chaser to the debris centre at the end (nan: none)",
+    "mouth_closed_s": "the drawstring closed the mouth (nan: none, or no drawstring)",
+    "peak_drawstring_tension_N": "largest sampled tension of the drawstring, of any of its "
+                                 "segments with pulley friction (nan: none)",
     "peak_contact_force_N": "largest node-debris normal contact force",
     "peak_self_contact_force_N": "largest node-node normal contact force",
     "contact_count": "contacts in all (-1: run failed)",

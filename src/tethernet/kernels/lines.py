@@ -1,6 +1,7 @@
 """Lines (docs/model.md §14.6): massless, tension-only lines run through a sequence of nodes
-over frictionless pulleys, so that one tension acts along the whole of a line, and whose
-natural length a winch changes -- the closing mechanism's drawstring, the tether's winch.
+over pulleys, frictionless, so that one tension acts along the whole of a line, or holding it
+by Coulomb friction, and whose natural length a winch changes -- the closing mechanism's
+drawstring, the tether's winch.
 
 Line ``l`` runs through the vertices ``System.line_node[line_start[l]:line_start[l + 1]]``
 in turn, and back to the first where ``line_closed[l]``: a vertex ``v >= 0`` is node ``v``, a
@@ -10,11 +11,12 @@ which takes the line's force there, and its moment about the body's centre (``r 
 ``Work.body_force``, ``body_torque``). Its length ``s`` is the sum of its segments' lengths.
 Where ``line_segment_block[l] >= 0`` its pulleys hold it by Coulomb friction instead, each
 segment with its own natural length and tension (:func:`pulley_line_forces`); the rest of
-this docstring is the frictionless line's. An ideal winch's natural length ``L(t)`` (:func:`natural_length`) stays
-``L0`` until the winch starts at ``t_s``, then changes at ``-rate`` until it reaches
-``L_lock``, where it locks. An actuated winch (``line_block[l] >= 0``) has ``L`` and its reel
-speed ``v`` in the state: ``L' = v`` (0 at the lock, moving towards it) and ``tau v' = r - v``,
-the command ``r`` of :func:`winch_command`. With ``k = EA / L``, the tension is
+this docstring is the frictionless line's. An ideal winch's natural length ``L(t)``
+(:func:`natural_length`) stays ``L0`` until the winch starts at ``t_s``, then changes at
+``-rate`` until it reaches ``L_lock``, where it locks. An actuated winch (``line_block[l] >=
+0``) has ``L`` and its reel speed ``v`` in the state: ``L' = v`` (0 at the lock, moving
+towards it) and ``tau v' = r - v``, the command ``r`` of :func:`winch_command`. With ``k = EA
+/ L``, the tension is
 
     T = max(0, k (s - L) + beta k (s' - L'))   where s > L, else 0,
 

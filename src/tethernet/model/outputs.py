@@ -4,7 +4,8 @@ energy term, with its unit and meaning. The results file (``results.py``), the s
 
 Shapes are written with ``K`` samples, ``N`` nodes (net nodes, then the four corner masses),
 ``P`` threads, ``D`` debris, ``L`` lines and ``S`` the segments of the lines with pulley
-friction, in numpy's axis order (MATLAB's ``h5read`` returns the reverse). Nodes are numbered from 1 in every value (``body_a``, the threads' ends); arrays are indexed from 0.
+friction, in numpy's axis order (MATLAB's ``h5read`` returns the reverse). Nodes are numbered
+from 1 in every value (``body_a``, the threads' ends); arrays are indexed from 0.
 
 Plain data, standard library only: importing it loads neither numpy nor the kernels.
 """

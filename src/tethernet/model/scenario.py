@@ -768,11 +768,11 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials, debris) -> None:
         _vector(f"chaser.thrust[{k}].rate", f.rate)
         _vector(f"chaser.thrust[{k}].point", f.point)
         if c.body is None and (f.frame == "body" or any(f.point)):
-            given = "frame = 'body'" if f.frame == "body" else f"point = {f.point!r}"
-            raise ScenarioError(f"chaser.thrust[{k}].{given.split(' ')[0]} is not allowed "
-                                f"({given}) without chaser.body: a point-mass chaser has no "
-                                "body frame (expected frame 'world' or 'tether' and point "
-                                "[0, 0, 0], or set chaser.body)")
+            name, value = ("frame", f.frame) if f.frame == "body" else ("point", f.point)
+            raise ScenarioError(f"chaser.thrust[{k}].{name} = {value!r} is not allowed without "
+                                "chaser.body: a point-mass chaser has no body frame (expected "
+                                "frame 'world' or 'tether' and point [0, 0, 0], or set "
+                                "chaser.body)")
         if c.body is not None and f.frame == "tether":
             raise ScenarioError(f"chaser.thrust[{k}].frame = 'tether' is not allowed with "
                                 "chaser.body: a rigid chaser's own frame is its body's "

@@ -1,5 +1,6 @@
 """The lines against time (docs/model.md §14.6-14.7): the drawstring's and the tether winch's
-length, natural length and tension, with the capture and closing events marked."""
+length, natural length and tension (with friction at the drawstring's pulleys, each of its
+segments' tension), with the capture and closing events marked."""
 
 from __future__ import annotations
 
@@ -16,7 +17,9 @@ def line_names(scenario) -> list[str]:
 def lines(results, out_path, nodes=None, *, window=None):
     """Each line's length ``s`` and natural length ``L`` (top) and its tension ``T``
     (bottom) against time, from the samples' ``line_state``: how far the winches have reeled,
-    whether the line is slack (``s <= L``, no tension) and the load it carries.
+    whether the line is slack (``s <= L``, no tension) and the load it carries. A drawstring
+    with pulley friction shows each segment's tension (``line_tension``, thin) beside the
+    drum's.
 
     Parameters
     ----------
@@ -48,6 +51,11 @@ def lines(results, out_path, nodes=None, *, window=None):
         axes[0, 0].plot(time, state[:, k, 1], lw=1.0, ls="--", color=line.get_color(),
                         label=f"{name}: natural length")
         axes[1, 0].plot(time, state[:, k, 2], lw=1.0, color=line.get_color(), label=name)
+    if "line_tension" in results.sample_names:  # the drawstring's segments, from its first node
+        segments = results.read("line_tension", rows)
+        for j in range(segments.shape[1]):
+            axes[1, 0].plot(time, segments[:, j], lw=0.6, alpha=0.7,
+                            label=f"drawstring segment {j + 1}")
     axes[0, 0].set_ylabel("length (m)")
     axes[1, 0].set_ylabel("tension (N)")
     finish_time_axes(axes, results)
