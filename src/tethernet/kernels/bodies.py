@@ -133,10 +133,11 @@ def point_velocity(vx, vy, vz, wx, wy, wz, rx, ry, rz):
     return vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx
 
 
-@kernel(inline="always")
+@kernel
 def body_point(system, d, t, y, ox, oy, oz):
     """The point of debris ``d`` at ``o`` (body frame) at ``t``: its position, velocity and
-    offset from the centre ``r = R(q) o`` (world frame), 9 values."""
+    offset from the centre ``r = R(q) o`` (world frame), 9 values. Compiled once, not inlined:
+    copied into every line vertex and thrust, it cost a cold compile about 40 s."""
     cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y)
     rx, ry, rz = rotate(qw, qx, qy, qz, ox, oy, oz)
     vx, vy, vz, wx, wy, wz = body_motion(system, d, t, y)

@@ -128,11 +128,12 @@ def _vertex(pos, vel, system, t, y, v):
                       system.point_offset[p, 1], system.point_offset[p, 2])
 
 
-@kernel(inline="always")
+@kernel
 def _segment(pos, vel, system, t, y, line, seg):
     """Segment ``seg`` of line ``line``: its end vertices ``i -> j`` (:func:`_vertex`),
     ``x_j - x_i``, its length and its rate of lengthening ``(x_j - x_i) . (v_j - v_i) / d``
-    (0 where ``d`` is 0)."""
+    (0 where ``d`` is 0). Compiled once and called, not inlined (as ``bodies.body_point``):
+    inlined into every use it made the lines' kernels a cold compile's largest part."""
     first = system.line_start[line]
     count = system.line_start[line + 1] - first
     i = system.line_node[first + seg]
