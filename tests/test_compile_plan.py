@@ -112,9 +112,12 @@ def test_a_signal_while_the_workers_compile_stops_them_and_the_run(tmp_path, sig
     cache = str(tmp_path / "cache")
     env = {**os.environ, "NUMBA_CACHE_DIR": cache, "TETHERNET_CACHE_DIR": "",
            WORKERS_VARIABLE: "2"}
+    # a shell starts a background job with SIGINT ignored, and Python keeps an ignored SIGINT:
+    # the command gets the disposition a terminal gives it, whatever started the suite
     p = subprocess.Popen([sys.executable, "-m", "tethernet", "run", "deployment", "-q",
                           "--no-figures", "--out", str(tmp_path / "run")], env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 60
     while len(_processes_with("NUMBA_CACHE_DIR", cache)) < 3 and time.monotonic() < deadline:
         time.sleep(0.2)  # the command and its two workers
