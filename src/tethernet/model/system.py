@@ -433,11 +433,12 @@ def line_arrays(lines: list[Line], closing: int, closing_length: float,
     segment_block = np.full(len(lines), -1, np.int64)
     tension_at = np.full(len(lines), -1, np.int64)
     at = winch_at + WINCH_BLOCK * int(actuated.sum())
+    tensions = 0
     for k, x in enumerate(lines):
         if x.friction > 0.0:
-            segment_block[k] = at
-            tension_at[k] = at - segment_block[segment_block >= 0][0]
+            segment_block[k], tension_at[k] = at, tensions
             at += len(x.shares)
+            tensions += len(x.shares)
     a = [x.actuator for x in lines]
     return {"line_start": np.concatenate([[0], np.cumsum([len(x.nodes) for x in lines])
                                           ]).astype(np.int64),
