@@ -15,15 +15,15 @@ import sys
 import tempfile
 
 METHODS = ("dopri5", "dopri5-rkc", "semi-implicit")
-# every method, serial and on all cores, without and with the debris shapes' contact
-VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-shapes") for p in ("", "-parallel")
+# every method, serial and on all cores, the paper's net and the capture system's model
+VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-extended") for p in ("", "-parallel")
                  for m in METHODS)
 
 RECORD = """
 from tethernet.drivers.compile_plan import recording, write_plan
 from tethernet.drivers.compiled import compile_kernels
 with recording() as tasks:
-    seconds = compile_kernels({method!r}, {parallel!r}, shaped={shaped!r})
+    seconds = compile_kernels({method!r}, {parallel!r}, extended={extended!r})
 path = write_plan({variant!r}, tasks)
 print(f"{variant}: {{len(tasks)}} kernels, {{seconds:.1f}} s serial -> {{path}}")
 """
@@ -34,13 +34,13 @@ def main() -> None:
     for variant in variants:
         if variant not in VARIANTS:
             raise SystemExit(f"unknown variant {variant!r}: one of {', '.join(VARIANTS)}")
-        shaped = variant.endswith("-shapes")
-        method = variant.removesuffix("-shapes").removesuffix("-parallel")
+        extended = variant.endswith("-extended")
+        method = variant.removesuffix("-extended").removesuffix("-parallel")
         parallel = "-parallel" in variant
         with tempfile.TemporaryDirectory(prefix="tethernet-plan-") as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache, "TETHERNET_CACHE_DIR": "",
                    "TETHERNET_COMPILE_WORKERS": "1"}
-            code = RECORD.format(method=method, parallel=parallel, shaped=shaped,
+            code = RECORD.format(method=method, parallel=parallel, extended=extended,
                                  variant=variant)
             subprocess.run([sys.executable, "-c", code], env=env, check=True)
 

@@ -176,9 +176,9 @@ def test_processes_that_save_entries_at_once_never_confuse_them(tmp_path):
 @pytest.mark.slow
 def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     """A first run with an empty cache says at once that it compiles, and compiles dopri5's
-    kernels only: no semi-implicit stepper, damping sub-flow, parallel loop or contact of the
-    other debris shapes reaches the cache (the run's switches are None, and numba prunes those
-    branches before typing). A second process then compiles nothing (counted by numba's
+    kernels of the paper's net only: no semi-implicit stepper, damping sub-flow, parallel loop,
+    contact of the other debris shapes, line, free body's rates or thrust on a body reaches the
+    cache (the run's switches are None, and numba prunes those branches before typing). A second process then compiles nothing (counted by numba's
     compile events)."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "TETHERNET_CACHE_DIR": ""}
     p = subprocess.run([sys.executable, "-m", "tethernet", "run", "deployment",
@@ -190,8 +190,12 @@ def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     (folder,) = (tmp_path / "cache").glob("kernels-*")
     cached = {f.name.split("-")[0] for f in folder.glob("*.nbi")}
     assert {"drive.advance", "rhs.rhs"} <= cached
-    unused = {name for name in cached if name.startswith(("verlet.", "rkc.", "geometry.mesh"))
-              or "parallel" in name or name == "geometry.shape_contact"}
+    unused = {name for name in cached
+              if name.startswith(("verlet.", "rkc.", "geometry.mesh", "lines."))
+              or "parallel" in name or name in {"geometry.shape_contact", "bodies.body_point",
+                                                "bodies.free_body_rates",
+                                                "bodies.body_kinetic_energy",
+                                                "bodies.normalise_orientations"}}
     assert not unused
     code = ("from numba.core import event\n"
             "from tethernet.drivers.compiled import compile_kernels\n"

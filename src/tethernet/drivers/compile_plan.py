@@ -44,11 +44,12 @@ MAX_WORKERS = 8
 WORKERS_VARIABLE = "TETHERNET_COMPILE_WORKERS"
 
 
-def variant_name(method: str, parallel: bool = False, shaped: bool = False) -> str:
-    """``dopri5``, ``dopri5-parallel``, ``dopri5-shapes``, ``dopri5-parallel-shapes``, ...: the
-    name of a compiled variant of a method (its cache marker and its plan): on all cores, and
-    with the contact of spheres, boxes and meshes (the ``shaped`` switch, steppers/drive.py)."""
-    return f"{method}{'-parallel' if parallel else ''}{'-shapes' if shaped else ''}"
+def variant_name(method: str, parallel: bool = False, extended: bool = False) -> str:
+    """``dopri5``, ``dopri5-parallel``, ``dopri5-extended``, ``dopri5-parallel-extended``, ...:
+    the name of a compiled variant of a method (its cache marker and its plan): on all cores,
+    and with the capture system's model beyond the paper's net (the ``extended`` switch,
+    steppers/drive.py)."""
+    return f"{method}{'-parallel' if parallel else ''}{'-extended' if extended else ''}"
 
 
 def _versions() -> dict:

@@ -76,54 +76,60 @@ def spun(system, d, t):
 
 
 @kernel(inline="always")
-def body_pose(system, d, t, y):
+def body_pose(system, d, t, y, extended):
     """Debris ``d``'s centre and orientation at ``t`` (state ``y`` for a free body):
-    ``(cx, cy, cz, qw, qx, qy, qz)``, ``q`` a unit quaternion."""
-    motion = system.debris_motion[d]
-    if motion == FREE:
-        b = system.debris_block[d]
-        qw, qx, qy, qz = free_orientation(y, b)
-        return (y[b + BODY_CENTER], y[b + BODY_CENTER + 1], y[b + BODY_CENTER + 2],
-                qw, qx, qy, qz)
-    if motion == PRESCRIBED:
-        qw, qx, qy, qz = spun(system, d, t)
-        return (system.debris_center[d, 0] + system.debris_velocity[d, 0] * t,
-                system.debris_center[d, 1] + system.debris_velocity[d, 1] * t,
-                system.debris_center[d, 2] + system.debris_velocity[d, 2] * t, qw, qx, qy, qz)
+    ``(cx, cy, cz, qw, qx, qy, qz)``, ``q`` a unit quaternion. ``extended`` None (the paper's
+    net, steppers/drive.py: every body fixed) compiles the fixed body's pose only; so in
+    :func:`debris_pose` and :func:`body_motion`."""
+    if extended is not None:
+        motion = system.debris_motion[d]
+        if motion == FREE:
+            b = system.debris_block[d]
+            qw, qx, qy, qz = free_orientation(y, b)
+            return (y[b + BODY_CENTER], y[b + BODY_CENTER + 1], y[b + BODY_CENTER + 2],
+                    qw, qx, qy, qz)
+        if motion == PRESCRIBED:
+            qw, qx, qy, qz = spun(system, d, t)
+            return (system.debris_center[d, 0] + system.debris_velocity[d, 0] * t,
+                    system.debris_center[d, 1] + system.debris_velocity[d, 1] * t,
+                    system.debris_center[d, 2] + system.debris_velocity[d, 2] * t,
+                    qw, qx, qy, qz)
     return (system.debris_center[d, 0], system.debris_center[d, 1], system.debris_center[d, 2],
             system.debris_orientation[d, 0], system.debris_orientation[d, 1],
             system.debris_orientation[d, 2], system.debris_orientation[d, 3])
 
 
 @kernel(inline="always")
-def debris_pose(system, d, t, y):
+def debris_pose(system, d, t, y, extended):
     """Debris ``d``'s centre and axis (the ground: a point of its plane and its normal) at
     ``t``: ``(cx, cy, cz, ax, ay, az)``. A fixed body's are the run's constants."""
-    if system.debris_motion[d] == FIXED:
-        return (system.debris_center[d, 0], system.debris_center[d, 1],
-                system.debris_center[d, 2], system.debris_axis[d, 0], system.debris_axis[d, 1],
-                system.debris_axis[d, 2])
-    cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y)
-    ax, ay, az = rotate(qw, qx, qy, qz, 0.0, 0.0, 1.0)
-    return cx, cy, cz, ax, ay, az
+    if extended is not None:
+        if system.debris_motion[d] != FIXED:
+            cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y, extended)
+            ax, ay, az = rotate(qw, qx, qy, qz, 0.0, 0.0, 1.0)
+            return cx, cy, cz, ax, ay, az
+    return (system.debris_center[d, 0], system.debris_center[d, 1], system.debris_center[d, 2],
+            system.debris_axis[d, 0], system.debris_axis[d, 1], system.debris_axis[d, 2])
 
 
 @kernel(inline="always")
-def body_motion(system, d, t, y):
+def body_motion(system, d, t, y, extended):
     """Debris ``d``'s velocity and angular velocity, both in the world frame, at ``t``:
     ``(vx, vy, vz, wx, wy, wz)`` (zero for a fixed body)."""
-    motion = system.debris_motion[d]
-    if motion == FREE:
-        b = system.debris_block[d]
-        qw, qx, qy, qz = free_orientation(y, b)
-        wx, wy, wz = rotate(qw, qx, qy, qz, y[b + BODY_ANGULAR_VELOCITY],
-                            y[b + BODY_ANGULAR_VELOCITY + 1], y[b + BODY_ANGULAR_VELOCITY + 2])
-        return (y[b + BODY_VELOCITY], y[b + BODY_VELOCITY + 1], y[b + BODY_VELOCITY + 2],
-                wx, wy, wz)
-    if motion == PRESCRIBED:
-        return (system.debris_velocity[d, 0], system.debris_velocity[d, 1],
-                system.debris_velocity[d, 2], system.debris_spin[d, 0], system.debris_spin[d, 1],
-                system.debris_spin[d, 2])
+    if extended is not None:
+        motion = system.debris_motion[d]
+        if motion == FREE:
+            b = system.debris_block[d]
+            qw, qx, qy, qz = free_orientation(y, b)
+            wx, wy, wz = rotate(qw, qx, qy, qz, y[b + BODY_ANGULAR_VELOCITY],
+                                y[b + BODY_ANGULAR_VELOCITY + 1],
+                                y[b + BODY_ANGULAR_VELOCITY + 2])
+            return (y[b + BODY_VELOCITY], y[b + BODY_VELOCITY + 1], y[b + BODY_VELOCITY + 2],
+                    wx, wy, wz)
+        if motion == PRESCRIBED:
+            return (system.debris_velocity[d, 0], system.debris_velocity[d, 1],
+                    system.debris_velocity[d, 2], system.debris_spin[d, 0],
+                    system.debris_spin[d, 1], system.debris_spin[d, 2])
     return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
@@ -138,9 +144,9 @@ def body_point(system, d, t, y, ox, oy, oz):
     """The point of debris ``d`` at ``o`` (body frame) at ``t``: its position, velocity and
     offset from the centre ``r = R(q) o`` (world frame), 9 values. Compiled once, not inlined:
     copied into every line vertex and thrust, it cost a cold compile about 40 s."""
-    cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y)
+    cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y, True)
     rx, ry, rz = rotate(qw, qx, qy, qz, ox, oy, oz)
-    vx, vy, vz, wx, wy, wz = body_motion(system, d, t, y)
+    vx, vy, vz, wx, wy, wz = body_motion(system, d, t, y, True)
     ux, uy, uz = point_velocity(vx, vy, vz, wx, wy, wz, rx, ry, rz)
     return cx + rx, cy + ry, cz + rz, ux, uy, uz, rx, ry, rz
 

@@ -393,17 +393,17 @@ def shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy, 
 
 @kernel(inline="always")
 def body_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node, cx, cy, cz,
-                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, meshes, cache, slot, shaped):
+                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, meshes, cache, slot, extended):
     """One contact slot of a node with a body whose centre is ``c``, axis ``a`` and
     orientation ``q`` (``a = R(q) e_z``), of size ``s`` (``System.debris_size``): the cylinder
     and the ground as in :func:`debris_contact`, the sphere about ``c``; the box and the mesh
     (hierarchy ``root`` of ``meshes``' ``mesh_*`` arrays: the System, or a
     :class:`~tethernet.kernels.state.MeshArrays` from Python; within ``2 R_i``; slot ``slot``'s
     list of nearby triangles in ``cache``, :func:`mesh_contact`) with ``p`` taken into the body
-    frame, ``R(q)^T (p - c)``, and the normal back, ``R(q) n``. ``shaped``: the compile-time
+    frame, ``R(q)^T (p - c)``, and the normal back, ``R(q) n``. ``extended``: the compile-time
     switch (steppers/drive.py) without which only the cylinder and the ground are compiled
     (None: the run has no other shape)."""
-    if shaped is not None:
+    if extended is not None:
         if debris_type != CYLINDER and debris_type != GROUND:
             return shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy,
                                  qz, sx, sy, sz, root, meshes, cache, slot)
@@ -425,7 +425,7 @@ def debris_gap_bound(debris_type, px, py, pz, cx, cy, cz, ax, ay, az, reach):
 
 
 @kernel
-def displacement_limit(y, system, fraction):
+def displacement_limit(y, system, fraction, extended):
     """Largest step for which no node moves more than ``fraction`` of its radius relative to
     any body: its speed plus the fastest moving body's surface speed, ``|v| + |w| r`` with
     ``r`` the distance from the body's centre to its farthest point."""
@@ -433,7 +433,7 @@ def displacement_limit(y, system, fraction):
     surface = 0.0
     for d in range(system.debris_motion.shape[0]):
         if system.debris_motion[d] != FIXED:
-            vx, vy, vz, wx, wy, wz = body_motion(system, d, 0.0, y)
+            vx, vy, vz, wx, wy, wz = body_motion(system, d, 0.0, y, extended)
             surface = max(surface, math.sqrt(vx * vx + vy * vy + vz * vz)
                           + math.sqrt(wx * wx + wy * wy + wz * wz) * system.debris_reach[d])
     h = math.inf

@@ -60,12 +60,12 @@ def _crossing(t, t_prev, delta, ddot):
 
 
 @kernel
-def _note_point(t, y, system, mem, work, i, d, k):
+def _note_point(t, y, system, mem, work, i, d, k, extended):
     """Keep slot ``k``'s contact point ``x_i - (R_i - delta) n`` in debris ``d``'s body frame,
     ``R^T (q - c)``, at ``t`` (its first accepted step in contact), for the event log."""
     radius = system.node_radius[i]
     lever = radius - work.slot_delta[k]
-    cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y)
+    cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y, extended)
     bx, by, bz = rotate_back(qw, qx, qy, qz,
                              y[3 * i] - lever * work.slot_normal[k, 0] - cx,
                              y[3 * i + 1] - lever * work.slot_normal[k, 1] - cy,
@@ -83,7 +83,7 @@ def active_contact_count(system, mem):
 
 
 @kernel
-def update_memory(t, t_prev, y, system, mem, work, fail, atol):
+def update_memory(t, t_prev, y, system, mem, work, fail, atol, extended):
     """Update the contact memory after the accepted step ``t_prev -> t``, and the absolute
     tolerance ``atol`` of each contact's bristle deflection: ``bristle_rtol`` of its own scale
     ``mu_s F_n / k_t`` (the deflection at which it slips), at least ``bristle_atol``, so that
@@ -93,12 +93,15 @@ def update_memory(t, t_prev, y, system, mem, work, fail, atol):
     ``fail`` then holds time, node, other node and depth) and whether ``y`` changed in a way
     that changes ``f(t, y)`` (so the stepper must re-evaluate its first stage). The free bodies'
     quaternions are brought back to unit length first (a change at the level of the step's
-    error, which does not call for re-evaluating the first stage).
+    error, which does not call for re-evaluating the first stage). ``extended`` None (the paper's
+    net, steppers/drive.py: no free body, no line) compiles neither the quaternions' nor the
+    closing mechanism's part.
     """
     n = system.node_count
     s_count = system.slots_per_node
-    if system.body_count > 0:
-        normalise_orientations(y, system)
+    if extended is not None:
+        if system.body_count > 0:
+            normalise_orientations(y, system)
     bristle_at = bristle_offset(n)
     reset_at = energy_offset(n, s_count) + ENERGY_BRISTLE_RESET
     refresh = False
@@ -125,7 +128,7 @@ def update_memory(t, t_prev, y, system, mem, work, fail, atol):
                         mem.slot_face[k] = work.slot_face[k]
                         mem.slot_peak_force[k] = fn
                         mem.slot_peak_time[k] = t
-                        _note_point(t, y, system, mem, work, i, d, k)
+                        _note_point(t, y, system, mem, work, i, d, k, extended)
                         mem.stats[STAT_BEGUN] += 1
                         first = mem.events[EVENT_FIRST_CONTACT]
                         if math.isnan(first) or onset < first:
@@ -199,8 +202,9 @@ def update_memory(t, t_prev, y, system, mem, work, fail, atol):
     mem.stats[STAT_CURRENT] = current
     if current > mem.stats[STAT_MOST]:
         mem.stats[STAT_MOST] = current
-    _closure_events(t, y, system, mem)
-    closing_events(t, y, system, mem.events)
+    _closure_events(t, y, system, mem, extended)
+    if extended is not None:
+        closing_events(t, y, system, mem.events)
     if work.scalars[SCALAR_TUNNEL_RATIO] > 1.0:
         fail[FAIL_TIME] = t
         fail[FAIL_WHERE] = work.ints[INT_TUNNEL_NODE]
@@ -347,14 +351,14 @@ def find_candidates(y, system, mem, work):
 
 
 @kernel
-def _closure_events(t, y, system, mem):
+def _closure_events(t, y, system, mem, extended):
     """Closure: first instant all four corner masses are within ``closure_radius`` of the
     debris axis; re-opening: first instant after closure all are beyond ``reopen_radius``
     (docs/model.md §12)."""
     d = system.closure_debris
     if d < 0:
         return
-    cx, cy, cz, ax, ay, az = debris_pose(system, d, t, y)
+    cx, cy, cz, ax, ay, az = debris_pose(system, d, t, y, extended)
     inside = 0
     outside = 0
     for c in range(4):

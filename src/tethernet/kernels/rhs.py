@@ -3,7 +3,7 @@ the force terms, each its own kernel -- the threads (threads.py), gravity, the o
 Clohessy-Wiltshire accelerations (orbit.py) and the applied forces (:func:`external_forces`),
 node-debris contact and self-contact (contact.py).
 
-``rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped)`` is a pure function of
+``rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended)`` is a pure function of
 ``(t, y, mem)``: it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes
 ``mem``.
 """
@@ -24,7 +24,7 @@ from .threads import thread_forces, thread_forces_parallel
 
 
 @kernel
-def external_forces(t, pos, vel, y, system, force, body_force, body_torque):
+def external_forces(t, pos, vel, y, system, force, body_force, body_torque, extended):
     """Add gravity ``m g``, the orbit's ``m a`` (``orbit.hill_acceleration``, where
     ``system.mean_motion`` is not 0) and the applied forces active at ``t``: on node
     ``system.force_node[a]``, in the world frame or, where ``system.force_from[a] = j >= 0``,
@@ -33,7 +33,8 @@ def external_forces(t, pos, vel, y, system, force, body_force, body_torque):
     ``system.force_point[a]`` (body frame), the law in the world frame or, where ``force_from[a]
     = FRAME_BODY``, in the body's (``R(q) F`` at ``r = R(q) o``: ``body_force`` and the moment
     ``r x R(q) F`` in ``body_torque``). Return their power (W; on a body ``F . (v + w x
-    r)``)."""
+    r)``). ``extended`` None (the paper's net: no thrust on a body) compiles the forces on
+    nodes only."""
     gx, gy, gz = system.gravity[0], system.gravity[1], system.gravity[2]
     power = 0.0
     pos_count = pos.shape[0]
@@ -60,17 +61,18 @@ def external_forces(t, pos, vel, y, system, force, body_force, body_torque):
             fx = system.force_value[a, 0] + system.force_rate[a, 0] * dt
             fy = system.force_value[a, 1] + system.force_rate[a, 1] * dt
             fz = system.force_value[a, 2] + system.force_rate[a, 2] * dt
-            d = system.force_body[a]
-            if d >= 0:
-                if system.force_from[a] == FRAME_BODY:
-                    qw, qx, qy, qz = body_pose(system, d, t, y)[3:]
-                    fx, fy, fz = rotate(qw, qx, qy, qz, fx, fy, fz)
-                _, _, _, ux, uy, uz, rx, ry, rz = body_point(
-                    system, d, t, y, system.force_point[a, 0], system.force_point[a, 1],
-                    system.force_point[a, 2])
-                push_body(body_force, body_torque, d, fx, fy, fz, rx, ry, rz)
-                power += fx * ux + fy * uy + fz * uz
-                continue
+            if extended is not None:
+                d = system.force_body[a]
+                if d >= 0:
+                    if system.force_from[a] == FRAME_BODY:
+                        qw, qx, qy, qz = body_pose(system, d, t, y, extended)[3:]
+                        fx, fy, fz = rotate(qw, qx, qy, qz, fx, fy, fz)
+                    _, _, _, ux, uy, uz, rx, ry, rz = body_point(
+                        system, d, t, y, system.force_point[a, 0], system.force_point[a, 1],
+                        system.force_point[a, 2])
+                    push_body(body_force, body_torque, d, fx, fy, fz, rx, ry, rz)
+                    power += fx * ux + fy * uy + fz * uz
+                    continue
             i = system.force_node[a]
             j = system.force_from[a]
             if j >= 0:  # the first component along x_i - x_j (the chaser's own frame)
@@ -86,14 +88,15 @@ def external_forces(t, pos, vel, y, system, force, body_force, body_torque):
 
 
 @kernel
-def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
+def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended):
     """``dy/dt`` of the net: ``m_i a_i = sum of thread, external and contact forces``; the
     method's compile-time switches (``kernels/__init__.py``, steppers/drive.py) leave out the
     friction forces where ``fixed`` is not None (the fixed-step stepper applies them as
     impulses, steppers/verlet.py) and the threads' damping where ``split`` is not None (it is
     then a sub-flow of the stepper, steppers/rkc.py), and put the thread forces on all cores
-    where ``parallel`` is not None; ``shaped`` not None compiles the contact of spheres, boxes
-    and meshes (``contact.debris_forces``). A node of inverse mass 0 (a prescribed chaser)
+    where ``parallel`` is not None; ``extended`` not None compiles the capture system's parts
+    (steppers/drive.py): the lines, the free bodies' rates, the thrust on bodies and the
+    contact of spheres, boxes and meshes (``contact.debris_forces``). A node of inverse mass 0 (a prescribed chaser)
     keeps its velocity, and the power of the force that holds it, ``-F . v``, is external
     work."""
     n = system.node_count
@@ -117,22 +120,25 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, shaped):
         p_thread = thread_forces(pos, vel, system.thread_i, system.thread_j,
                                  system.thread_rest_length, system.thread_stiffness, beta, force,
                                  work.tension)
-    p_ext = external_forces(t, pos, vel, y, system, force, work.body_force, work.body_torque)
-    if system.line_length.shape[0] > 0:
-        p_line, p_winch = line_forces(t, pos, vel, y, dydt, system, mem.events, force,
-                                      work.body_force, work.body_torque, work.line_state,
-                                      work.line_tension)
-        p_thread += p_line
-        p_ext += p_winch
+    p_ext = external_forces(t, pos, vel, y, system, force, work.body_force, work.body_torque,
+                            extended)
+    if extended is not None:
+        if system.line_length.shape[0] > 0:
+            p_line, p_winch = line_forces(t, pos, vel, y, dydt, system, mem.events, force,
+                                          work.body_force, work.body_torque, work.line_state,
+                                          work.line_tension)
+            p_thread += p_line
+            p_ext += p_winch
     p_contact = 0.0
     if system.debris_type.shape[0] > 0:
         p_debris, p_driven = debris_forces(t, pos, vel, y, dydt, bristle_offset(n), system, mem,
-                                           work, fixed, shaped)
+                                           work, fixed, extended)
         p_contact += p_debris
-        if system.body_count > 0:
-            p_ext += free_body_rates(y, dydt, system, work.body_force, work.body_torque)
-        if system.driven_bodies:
-            p_ext += p_driven
+        if extended is not None:
+            if system.body_count > 0:
+                p_ext += free_body_rates(y, dydt, system, work.body_force, work.body_torque)
+            if system.driven_bodies:
+                p_ext += p_driven
     if system.self_contact:
         p_contact += self_contact_forces(pos, vel, system, mem, work)
     for i in range(n):

@@ -88,12 +88,13 @@ def contacts_possible(system):
 
 
 @kernel(inline="always")
-def bounded_step(h, y, system, settings):
+def bounded_step(h, y, system, settings, extended):
     """``h`` within ``max_step`` and, where contacts are possible, so short that no node moves
     more than ``max_displacement_fraction`` of its radius (no step jumps across a thin body)."""
     h = min(h, settings.max_step)
     if contacts_possible(system):
-        h = min(h, displacement_limit(y, system, settings.max_displacement_fraction))
+        h = min(h, displacement_limit(y, system, settings.max_displacement_fraction,
+                                         extended))
     return h
 
 
@@ -114,16 +115,16 @@ def log_full(system, mem):
 
 
 @kernel
-def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel, shaped):
+def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel, extended):
     """After the step ``t -> t_new`` to ``y`` (``work`` holding the rates' evaluation there):
     bring the contact memory up to date (``memory.update_memory``), evaluate the rates
     ``dydt`` again where that changed ``y``, and count the threads' snaps. Returns a status
     code (``OK`` or a failure)."""
-    status, refresh = update_memory(t_new, t, y, system, mem, work, st.fail, st.atol)
+    status, refresh = update_memory(t_new, t, y, system, mem, work, st.fail, st.atol, extended)
     if status != OK:
         return status
     if refresh:
-        rhs(t_new, y, dydt, system, mem, work, fixed, split, parallel, shaped)
+        rhs(t_new, y, dydt, system, mem, work, fixed, split, parallel, extended)
         st.counters[RHS_EVALUATIONS] += 1
     st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
     return OK
@@ -157,12 +158,12 @@ def tangent_basis(nx, ny, nz, face, ax, ay, az):
 
 
 @kernel
-def record_sample(t, y, system, mem, work, st, smp, split, parallel, shaped):
+def record_sample(t, y, system, mem, work, st, smp, split, parallel, extended):
     """Write the state and diagnostics at ``t`` into the next row of ``smp``."""
     row = smp.count[0]
     n = system.node_count
     s_count = system.slots_per_node
-    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel, shaped)  # friction included
+    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel, extended)  # friction included
     st.counters[SAMPLE_EVALUATIONS] += 1
     pos = y[: velocity_offset(n)].reshape((n, 3))
     vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
@@ -194,7 +195,7 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel, shaped):
         while d + 1 < system.debris_slot_offset.shape[0] and \
                 system.debris_slot_offset[d + 1] <= local:
             d += 1
-        _, _, _, ax, ay, az = debris_pose(system, d, t, y)
+        _, _, _, ax, ay, az = debris_pose(system, d, t, y, extended)
         nx, ny, nz = work.slot_normal[best, 0], work.slot_normal[best, 1], work.slot_normal[best, 2]
         t1x, t1y, t1z, t2x, t2y, t2z = tangent_basis(nx, ny, nz, work.slot_face[best], ax, ay,
                                                       az)
@@ -233,8 +234,8 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel, shaped):
         pz += m * vel[i, 2]
     e_at = energy_offset(n, s_count)
     for d in range(system.debris_motion.shape[0]):
-        cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y)
-        bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y)
+        cx, cy, cz, qw, qx, qy, qz = body_pose(system, d, t, y, extended)
+        bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y, extended)
         smp.body_position[row, d, 0] = cx
         smp.body_position[row, d, 1] = cy
         smp.body_position[row, d, 2] = cz
@@ -252,19 +253,22 @@ def record_sample(t, y, system, mem, work, st, smp, split, parallel, shaped):
             px += system.debris_mass[d] * bvx
             py += system.debris_mass[d] * bvy
             pz += system.debris_mass[d] * bvz
-    if system.body_count > 0:
-        kinetic += body_kinetic_energy(y, system)
+    if extended is not None:
+        if system.body_count > 0:
+            kinetic += body_kinetic_energy(y, system)
     smp.energy[row, SAMPLE_KINETIC] = kinetic
     smp.energy[row, SAMPLE_THREAD_ELASTIC] = thread_elastic_energy(
         pos, system.thread_i, system.thread_j, system.thread_rest_length,
         system.thread_stiffness)
-    if system.line_length.shape[0] > 0:  # the lines' tension, a thread's elastic energy
-        smp.energy[row, SAMPLE_THREAD_ELASTIC] += line_elastic_energy(work.line_state, system)
-        for line in range(work.line_state.shape[0]):
-            for c in range(3):
-                smp.line_state[row, line, c] = work.line_state[line, c]
-        for seg in range(work.line_tension.shape[0]):
-            smp.line_tension[row, seg] = work.line_tension[seg]
+    if extended is not None:  # the lines' tension, a thread's elastic energy
+        if system.line_length.shape[0] > 0:
+            smp.energy[row, SAMPLE_THREAD_ELASTIC] += line_elastic_energy(work.line_state,
+                                                                          system)
+            for line in range(work.line_state.shape[0]):
+                for c in range(3):
+                    smp.line_state[row, line, c] = work.line_state[line, c]
+            for seg in range(work.line_tension.shape[0]):
+                smp.line_tension[row, seg] = work.line_tension[seg]
     smp.energy[row, SAMPLE_CONTACT_ELASTIC] = contact_energy
     for e in range(ENERGY_COUNT):
         smp.energy[row, SAMPLE_ACCUMULATED + e] = y[e_at + e]

@@ -77,7 +77,7 @@ def error_norm(err, y, y_new, atol, rtol, norm):
 
 
 @kernel
-def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel, shaped):
+def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel, extended):
     """Hairer-Norsett-Wanner starting step (as scipy's ``select_initial_step``, order 4)."""
     rtol = st.settings.rtol
     # error_norm(x, y, y) is the norm of x scaled by atol + rtol |y|
@@ -88,7 +88,7 @@ def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel, shaped)
     for c in range(y.shape[0]):
         y1[c] = y[c] + h0 * f0[c]
     f1 = st.k[1]
-    rhs(t + h0, y1, f1, system, mem, work, None, split, parallel, shaped)
+    rhs(t + h0, y1, f1, system, mem, work, None, split, parallel, extended)
     st.counters[RHS_EVALUATIONS] += 1
     diff = st.y_new
     for c in range(y.shape[0]):
@@ -112,25 +112,28 @@ def _dense(y, k, h, theta, c):
 
 
 @kernel
-def _dense_pose(system, d, t, y, k, h, theta):
+def _dense_pose(system, d, t, y, k, h, theta, extended):
     """Debris ``d``'s centre, axis and orientation at ``t + theta h``, a free body's on the
-    dense output: ``(cx, cy, cz, ax, ay, az, qw, qx, qy, qz)``."""
-    if system.debris_motion[d] != FREE:
-        cx, cy, cz, ax, ay, az = debris_pose(system, d, t + theta * h, y)
-        _, _, _, qw, qx, qy, qz = body_pose(system, d, t + theta * h, y)
-        return cx, cy, cz, ax, ay, az, qw, qx, qy, qz
-    b = system.debris_block[d]
-    o = b + BODY_ORIENTATION
-    qw, qx, qy, qz = unit_quaternion(_dense(y, k, h, theta, o), _dense(y, k, h, theta, o + 1),
-                                     _dense(y, k, h, theta, o + 2),
-                                     _dense(y, k, h, theta, o + 3))
-    ax, ay, az = rotate(qw, qx, qy, qz, 0.0, 0.0, 1.0)
-    return (_dense(y, k, h, theta, b + BODY_CENTER), _dense(y, k, h, theta, b + BODY_CENTER + 1),
-            _dense(y, k, h, theta, b + BODY_CENTER + 2), ax, ay, az, qw, qx, qy, qz)
+    dense output: ``(cx, cy, cz, ax, ay, az, qw, qx, qy, qz)``. ``extended`` None (the paper's
+    net, drive.py: no free body) compiles the other bodies' pose only."""
+    if extended is not None:
+        if system.debris_motion[d] == FREE:
+            b = system.debris_block[d]
+            o = b + BODY_ORIENTATION
+            qw, qx, qy, qz = unit_quaternion(
+                _dense(y, k, h, theta, o), _dense(y, k, h, theta, o + 1),
+                _dense(y, k, h, theta, o + 2), _dense(y, k, h, theta, o + 3))
+            ax, ay, az = rotate(qw, qx, qy, qz, 0.0, 0.0, 1.0)
+            return (_dense(y, k, h, theta, b + BODY_CENTER),
+                    _dense(y, k, h, theta, b + BODY_CENTER + 1),
+                    _dense(y, k, h, theta, b + BODY_CENTER + 2), ax, ay, az, qw, qx, qy, qz)
+    cx, cy, cz, ax, ay, az = debris_pose(system, d, t + theta * h, y, extended)
+    _, _, _, qw, qx, qy, qz = body_pose(system, d, t + theta * h, y, extended)
+    return cx, cy, cz, ax, ay, az, qw, qx, qy, qz
 
 
 @kernel
-def _onset_penetration(theta, t, y, k, h, system, work, shaped):
+def _onset_penetration(theta, t, y, k, h, system, work, extended):
     """Penetration of the newest contact at ``t + theta h`` on the dense output."""
     if work.ints[INT_NEW_KIND] == 1:
         i = work.ints[INT_NEW_A]
@@ -147,18 +150,19 @@ def _onset_penetration(theta, t, y, k, h, system, work, shaped):
     while d + 1 < system.debris_slot_offset.shape[0] and system.debris_slot_offset[d + 1] <= local:
         d += 1
     f = local - system.debris_slot_offset[d]
-    cx, cy, cz, ax, ay, az, qw, qx, qy, qz = _dense_pose(system, d, t, y, k, h, theta)
+    cx, cy, cz, ax, ay, az, qw, qx, qy, qz = _dense_pose(system, d, t, y, k, h, theta,
+                                                         extended)
     size = system.debris_size
     delta, _, _, _, _ = body_contact(
         system.debris_type[d], system.geometry_mode, f, _dense(y, k, h, theta, 3 * i),
         _dense(y, k, h, theta, 3 * i + 1), _dense(y, k, h, theta, 3 * i + 2),
         system.node_radius[i], cx, cy, cz, ax, ay, az, qw, qx, qy, qz, size[d, 0], size[d, 1],
-        size[d, 2], system.debris_mesh_root[d], system, work, slot, shaped)
+        size[d, 2], system.debris_mesh_root[d], system, work, slot, extended)
     return delta
 
 
 @kernel
-def locate_onset(t, y, k, h, system, work, shaped):
+def locate_onset(t, y, k, h, system, work, extended):
     """Step fraction ``theta`` at which the newest contact's penetration reaches half the
     onset tolerance, by bisection on the dense output; -1 if it cannot be bracketed."""
     if work.ints[INT_NEW_KIND] == 1:
@@ -169,13 +173,13 @@ def locate_onset(t, y, k, h, system, work, shaped):
     target = 0.5 * system.onset_tolerance * radius
     lo = 0.0
     hi = 1.0
-    if _onset_penetration(lo, t, y, k, h, system, work, shaped) >= target:
+    if _onset_penetration(lo, t, y, k, h, system, work, extended) >= target:
         return -1.0
-    if _onset_penetration(hi, t, y, k, h, system, work, shaped) <= target:
+    if _onset_penetration(hi, t, y, k, h, system, work, extended) <= target:
         return -1.0
     for _ in range(50):
         mid = 0.5 * (lo + hi)
-        if _onset_penetration(mid, t, y, k, h, system, work, shaped) > target:
+        if _onset_penetration(mid, t, y, k, h, system, work, extended) > target:
             hi = mid
         else:
             lo = mid
@@ -199,7 +203,7 @@ def _largest_error_node(err, y, y_new, atol, rtol, n):
 
 
 @kernel
-def integrate_to(target, y, system, mem, work, st, smp, split, parallel, shaped):
+def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extended):
     """Take accepted steps until ``t == target``; returns a status code. Returns ``PAUSED``
     after the step that brings the accepted steps to ``st.pause_at[0]``; called again, it goes
     on as if it had not returned. ``split``: None, or the damping's sub-flow around each step
@@ -220,8 +224,8 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, shaped)
         t = clock[CLOCK_TIME]
         if log_full(system, mem):
             return LOG_FULL
-        h, t_new, landing = land(t, bounded_step(clock[CLOCK_STEP], y, system, st.settings),
-                                 target)
+        h, t_new, landing = land(
+            t, bounded_step(clock[CLOCK_STEP], y, system, st.settings, extended), target)
         base = y
         if split is not None:
             # Strang splitting: the damping's first half-step, then the explicit step from it
@@ -229,7 +233,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, shaped)
             for c in range(n_state):
                 base[c] = y[c]
             damp_state(0.0, 0.5 * h, 0.0, base, system, st, parallel)
-            rhs(t, base, k[0], system, mem, work, None, split, parallel, shaped)
+            rhs(t, base, k[0], system, mem, work, None, split, parallel, extended)
             st.counters[RHS_EVALUATIONS] += 1
         # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B). A step
         # that lands on a stop takes its sixth stage (c = 1, in the solution) just before it:
@@ -246,7 +250,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, shaped)
                     for c in range(n_state):
                         stage_y[c] += a * k[q, c]
             rhs(t_new if s == 6 else last if s == 5 else t + C[s] * h, stage_y, k[s], system,
-                mem, work, None, split, parallel, shaped)
+                mem, work, None, split, parallel, extended)
         st.counters[RHS_EVALUATIONS] += 6
         for c in range(n_state):
             err[c] = 0.0
@@ -259,7 +263,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, shaped)
         if e <= 1.0:
             if work.scalars[SCALAR_NEW_RATIO] > system.onset_tolerance and \
                     retries < MAX_ONSET_RETRIES:
-                theta = locate_onset(t, base, k, h, system, work, shaped)
+                theta = locate_onset(t, base, k, h, system, work, extended)
                 if 0.0 < theta < 1.0 and theta * h > min_step:
                     clock[CLOCK_STEP] = theta * h
                     retries += 1
@@ -276,7 +280,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, shaped)
                 k[0, c] = k[6, c]
             st.counters[ACCEPTED] += 1
             status = settle_contacts(t_new, t, y, k[0], system, mem, work, st, None, split,
-                                     parallel, shaped)
+                                     parallel, extended)
             if status != OK:
                 return status
             pause = step_done(y, system, work, st, smp)

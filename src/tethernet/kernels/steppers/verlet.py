@@ -112,7 +112,7 @@ def contact_friction(h, m, kt, ct, sx, sy, sz, vx, vy, vz, fn, mu_s, mu_k, v_d):
 
 
 @kernel
-def friction_impulses(h, t, y_new, system, work):
+def friction_impulses(h, t, y_new, system, work, extended):
     """Apply :func:`contact_friction` to every node-debris contact of ``work``'s evaluation
     (at the step's end, ``t``) to the node's velocity and bristle deflection in ``y_new``; book
     the dissipated energy. Several contacts of one node are taken one after the other.
@@ -131,8 +131,8 @@ def friction_impulses(h, t, y_new, system, work):
     driven = 0.0
     for d in range(system.debris_type.shape[0]):
         motion = system.debris_motion[d]
-        cx, cy, cz, _, _, _ = debris_pose(system, d, t, y_new)
-        bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y_new)
+        cx, cy, cz, _, _, _ = debris_pose(system, d, t, y_new, extended)
+        bvx, bvy, bvz, bwx, bwy, bwz = body_motion(system, d, t, y_new, extended)
         for i in range(n):
             for f in range(system.debris_slot_count[d]):
                 k = slot_index(i, s_count, system.debris_slot_offset[d], f)
@@ -450,7 +450,7 @@ def _settle(y, y_cur, f_start, f_cur):
 
 
 @kernel
-def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, shaped):
+def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, extended):
     """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
     ``max_displacement_fraction`` of its radius, and to land on ``target``, until
     ``t == target``; returns a status code. ``st.k[0]`` holds ``dy/dt`` (friction left out) at
@@ -476,31 +476,33 @@ def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, shap
         if log_full(system, mem):
             _settle(y, y_cur, f_start, f)
             return LOG_FULL
-        h = bounded_step(st.settings.time_step, y_cur, system, st.settings)
+        h = bounded_step(st.settings.time_step, y_cur, system, st.settings, extended)
         if contacts_possible(system):
             h = contact_step_limit(h, resolution, y_cur, system, mem, work)
         h, t_new, _ = land(t, h, target)
         # V: the new positions, and the forces there at the predicted velocities
         run_verlet(parallel, True, y_new, y_cur, f, f_new, h, n)
-        if system.body_count > 0:
-            predict_bodies(y_new, y_cur, f, h, system)
-        step_winches(True, y_new, y_cur, f, f_new, h, system)
-        rhs(t_new, y_new, f_new, system, mem, work, True, split, parallel, shaped)
+        if extended is not None:  # the capture system's free bodies and winches (drive.py)
+            if system.body_count > 0:
+                predict_bodies(y_new, y_cur, f, h, system)
+            step_winches(True, y_new, y_cur, f, f_new, h, system)
+        rhs(t_new, y_new, f_new, system, mem, work, True, split, parallel, extended)
         st.counters[RHS_EVALUATIONS] += 1
         status = settle_contacts(t_new, t, y_new, f_new, system, mem, work, st, True, split,
-                                 parallel, shaped)
+                                 parallel, extended)
         if status != OK:
             _settle(y, y_cur, f_start, f)
             return status
         run_verlet(parallel, False, y_new, y_cur, f, f_new, h, n)
-        if system.body_count > 0:
-            correct_bodies(y_new, y_cur, f, f_new, h, system)
-        step_winches(False, y_new, y_cur, f, f_new, h, system)
+        if extended is not None:
+            if system.body_count > 0:
+                correct_bodies(y_new, y_cur, f, f_new, h, system)
+            step_winches(False, y_new, y_cur, f, f_new, h, system)
         for c in range(energy_at, energy_at + ENERGY_COUNT):
             y_new[c] += 0.5 * h * (f[c] + f_new[c])
         # F, then D
         if friction:
-            friction_impulses(h, t_new, y_new, system, work)
+            friction_impulses(h, t_new, y_new, system, work, extended)
         if split is not None:
             damp_state(h, 0.0, h, y_new, system, st, parallel)
         if not nodes_finite(y_new, n):
