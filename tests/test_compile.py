@@ -208,6 +208,42 @@ def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     assert again.stdout.split() == ["0"]
 
 
+PAPER_SCENARIOS = ("deployment", "capture", "capture-large", "capture-large-21",
+                   "capture-large-41", "capture-large-broadside", "free-flight", "ground-impact")
+EXTENDED_SCENARIOS = ("capture-closing", "capture-envisat", "capture-free", "capture-tow",
+                      "capture-tow-orbit", "capture-tow-rigid", "capture-tumbling")
+
+
+def test_only_the_capture_systems_scenarios_compile_its_model():
+    """The paper's scenarios run on the kernels of the paper's net (the ``extended`` switch
+    None); those with a shape beyond the cylinder, a moving body, the closing mechanism or the
+    tether on the capture system's; and so does a paper scenario given any one of these."""
+    from tethernet.model.scenario import builtin_names, load_scenario
+
+    assert set(PAPER_SCENARIOS) | set(EXTENDED_SCENARIOS) == set(builtin_names())
+    assert not any(load_scenario(name).is_extended() for name in PAPER_SCENARIOS)
+    assert all(load_scenario(name).is_extended() for name in EXTENDED_SCENARIOS)
+    sphere = {"type": "sphere", "center": [0.0, 0.0, -1.0], "radius": 0.5}
+    for overrides in ({"closing.enabled": True}, {"tether.enabled": True},
+                      {"debris": [sphere]}, {"debris": [{**sphere, "type": "cylinder",
+                                                         "height": 1.0, "motion": "free",
+                                                         "mass": 100.0}]}):
+        assert load_scenario("capture", overrides).is_extended(), overrides
+
+
+def test_a_system_beyond_its_scenarios_declared_model_is_refused(monkeypatch):
+    """A run whose System has lines or moving bodies that its scenario does not declare would
+    lose them in the paper's kernels: the switches refuse it before any work."""
+    from tethernet.drivers.buffers import model_switches
+    from tethernet.model.scenario import Scenario, load_scenario
+
+    model = assemble(load_scenario("capture-tow"))
+    assert model_switches(model)[3] is True
+    monkeypatch.setattr(Scenario, "is_extended", lambda self: False)
+    with pytest.raises(RuntimeError, match="beyond the paper's model"):
+        model_switches(model)
+
+
 @pytest.mark.parametrize("method", ["dopri5", pytest.param("semi-implicit",
                                                             marks=pytest.mark.slow)])
 def test_pauses_change_nothing(tmp_path, monkeypatch, method):

@@ -157,14 +157,24 @@ def tangent_basis(nx, ny, nz, face, ax, ay, az):
     return tx, ty, tz, ny * tz - nz * ty, nz * tx - nx * tz, nx * ty - ny * tx
 
 
+@kernel(inline="always")
+def sample_rates(t, y, system, mem, work, st, split, parallel, extended):
+    """The rates at a sample's ``(t, y)``, friction included (``rhs.rhs`` into ``st.y_tmp``):
+    the forces and contact outputs in ``work`` that :func:`record_sample` then writes. Apart
+    from it, so that the sample's kernel does not link the right-hand side's code (numba
+    optimises and emits a callee's code again in every kernel that calls it, docs/notes.md,
+    "Compile time")."""
+    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel, extended)
+    st.counters[SAMPLE_EVALUATIONS] += 1
+
+
 @kernel
-def record_sample(t, y, system, mem, work, st, smp, split, parallel, extended):
-    """Write the state and diagnostics at ``t`` into the next row of ``smp``."""
+def record_sample(t, y, system, work, smp, extended):
+    """Write the state and diagnostics at ``t`` into the next row of ``smp``, from the rates
+    at ``(t, y)`` in ``work`` (:func:`sample_rates`)."""
     row = smp.count[0]
     n = system.node_count
     s_count = system.slots_per_node
-    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel, extended)  # friction included
-    st.counters[SAMPLE_EVALUATIONS] += 1
     pos = y[: velocity_offset(n)].reshape((n, 3))
     vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
     smp.time[row] = t

@@ -38,7 +38,7 @@ from ..layout import (BUFFER_FULL, CLOCK_STEP, CLOCK_TIME, DONE, FAIL_OTHER, FAI
 from ..memory import find_candidates, update_memory
 from ..rhs import rhs
 from ..threads import count_snaps
-from .common import record_sample
+from .common import record_sample, sample_rates
 from .dopri5 import initial_step, integrate_to
 from .verlet import integrate_fixed
 
@@ -114,8 +114,9 @@ def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, 
         if status != DONE:
             return status
         if stop_is_sample[stop_index[0]]:
-            record_sample(st.clock[CLOCK_TIME], y, system, mem, work, st, smp, split, parallel,
-                          extended)
+            sample_rates(st.clock[CLOCK_TIME], y, system, mem, work, st, split, parallel,
+                         extended)
+            record_sample(st.clock[CLOCK_TIME], y, system, work, smp, extended)
         stop_index[0] += 1
     return DONE
 
@@ -135,4 +136,5 @@ def evaluate(t, y, dydt, system, mem, work, split, parallel, extended):
 def sample(t, y, system, mem, work, st, smp, split, parallel, extended):
     """Record the sample at ``(t, y)`` into the next row of ``smp`` (``common.record_sample``);
     ``system`` to ``smp``: references (``refs.reference``)."""
-    record_sample(t, y, system, mem, work, st, smp, split, parallel, extended)
+    sample_rates(t, y, system, mem, work, st, split, parallel, extended)
+    record_sample(t, y, system, work, smp, extended)
