@@ -4,6 +4,7 @@ events), with LLVM's share (optimisation and machine code, per code library).
 
     python benchmarks/compile.py                  # dopri5
     python benchmarks/compile.py --method semi-implicit --top 30
+    python benchmarks/compile.py --extended       # the capture system's variant (--shapes)
 
 The cache is a fresh temporary folder, so the figures are those of a first run on a new
 machine; nothing of the user's cache is read or written (docs/notes.md, "Compile time"). The
@@ -25,6 +26,10 @@ def main() -> None:
     p.add_argument("--method", default="dopri5",
                    help="integrator.method: dopri5, dopri5-rkc or semi-implicit")
     p.add_argument("--parallel", action="store_true", help="the parallel variant")
+    p.add_argument("--extended", action="store_true",
+                   help="the capture system's variant (moving bodies, lines)")
+    p.add_argument("--shapes", action="store_true",
+                   help="the capture system's variant with the other debris shapes")
     p.add_argument("--top", type=int, default=20, help="kernels listed (default 20)")
     args = p.parse_args()
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="tethernet-compile-")
@@ -51,7 +56,8 @@ def main() -> None:
     from tethernet.drivers.compiled import compile_kernels
     imported = time.perf_counter() - t0
     with compilations() as compiled:
-        total = compile_kernels(args.method, args.parallel)
+        total = compile_kernels(args.method, args.parallel, extended=args.extended or args.shapes,
+                                shaped=args.shapes)
     own: dict = collections.defaultdict(float)
     count: dict = collections.defaultdict(int)
     for dispatcher, _, seconds in compiled:

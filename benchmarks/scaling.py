@@ -33,22 +33,22 @@ CASES = {6: "capture", 21: "capture-large-21", 41: "capture-large-41", 81: "capt
 
 
 @kernel(entry=True)
-def _evaluate(t, y, dydt, system, mem, work, reps, split, parallel, extended):
+def _evaluate(t, y, dydt, system, mem, work, reps, split, parallel, extended, shaped):
     """``reps`` right-hand sides; ``system``, ``mem``, ``work``: references."""
     for _ in range(reps):
-        rhs(t, y, dydt, system, mem, work, None, split, parallel, extended)
+        rhs(t, y, dydt, system, mem, work, None, split, parallel, extended, shaped)
 
 
 def rhs_cost(model, y) -> float:
     """Seconds per right-hand-side evaluation at state ``y`` (empty contact memory)."""
     refs = tuple(map(reference, (model.system, *new_memory_and_work(model, 16))))
     dydt = np.zeros_like(y)
-    _, split, parallel, extended = model_switches(model)
-    drive.evaluate(0.0, y, dydt, *refs, split, parallel, extended)  # finds the candidates
-    _evaluate(0.0, y, dydt, *refs, 2, split, parallel, extended)
+    _, split, parallel, extended, shaped = model_switches(model)
+    drive.evaluate(0.0, y, dydt, *refs, split, parallel, extended, shaped)  # finds the candidates
+    _evaluate(0.0, y, dydt, *refs, 2, split, parallel, extended, shaped)
     reps = max(20, int(2e5 / model.node_count))
     t0 = time.perf_counter()
-    _evaluate(0.0, y, dydt, *refs, reps, split, parallel, extended)
+    _evaluate(0.0, y, dydt, *refs, reps, split, parallel, extended, shaped)
     return (time.perf_counter() - t0) / reps
 
 

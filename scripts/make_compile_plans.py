@@ -15,15 +15,17 @@ import sys
 import tempfile
 
 METHODS = ("dopri5", "dopri5-rkc", "semi-implicit")
-# every method, serial and on all cores, the paper's net and the capture system's model
-VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-extended") for p in ("", "-parallel")
+# every method, serial and on all cores: the paper's net, the capture system's model, and
+# that with the other debris shapes
+VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-extended", "-shapes") for p in ("", "-parallel")
                  for m in METHODS)
 
 RECORD = """
 from tethernet.drivers.compile_plan import recording, write_plan
 from tethernet.drivers.compiled import compile_kernels
 with recording() as tasks:
-    seconds = compile_kernels({method!r}, {parallel!r}, extended={extended!r})
+    seconds = compile_kernels({method!r}, {parallel!r}, extended={extended!r},
+                              shaped={shaped!r})
 path = write_plan({variant!r}, tasks)
 print(f"{variant}: {{len(tasks)}} kernels, {{seconds:.1f}} s serial -> {{path}}")
 """
@@ -34,14 +36,16 @@ def main() -> None:
     for variant in variants:
         if variant not in VARIANTS:
             raise SystemExit(f"unknown variant {variant!r}: one of {', '.join(VARIANTS)}")
-        extended = variant.endswith("-extended")
-        method = variant.removesuffix("-extended").removesuffix("-parallel")
+        shaped = variant.endswith("-shapes")
+        extended = shaped or variant.endswith("-extended")
+        method = variant.removesuffix("-shapes").removesuffix("-extended").removesuffix(
+            "-parallel")
         parallel = "-parallel" in variant
         with tempfile.TemporaryDirectory(prefix="tethernet-plan-") as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache, "TETHERNET_CACHE_DIR": "",
                    "TETHERNET_COMPILE_WORKERS": "1"}
             code = RECORD.format(method=method, parallel=parallel, extended=extended,
-                                 variant=variant)
+                                 shaped=shaped, variant=variant)
             subprocess.run([sys.executable, "-c", code], env=env, check=True)
 
 

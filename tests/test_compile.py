@@ -217,7 +217,8 @@ EXTENDED_SCENARIOS = ("capture-closing", "capture-envisat", "capture-free", "cap
 def test_only_the_capture_systems_scenarios_compile_its_model():
     """The paper's scenarios run on the kernels of the paper's net (the ``extended`` switch
     None); those with a shape beyond the cylinder, a moving body, the closing mechanism or the
-    tether on the capture system's; and so does a paper scenario given any one of these."""
+    tether on the capture system's; and so does a paper scenario given any one of these. Only
+    those with a sphere, a box or a mesh compile those shapes' contact (``shaped``)."""
     from tethernet.model.scenario import builtin_names, load_scenario
 
     assert set(PAPER_SCENARIOS) | set(EXTENDED_SCENARIOS) == set(builtin_names())
@@ -229,6 +230,9 @@ def test_only_the_capture_systems_scenarios_compile_its_model():
                                                          "height": 1.0, "motion": "free",
                                                          "mass": 100.0}]}):
         assert load_scenario("capture", overrides).is_extended(), overrides
+    shaped = {name for name in builtin_names() if load_scenario(name).has_shapes()}
+    assert shaped == {"capture-envisat", "capture-tow-rigid"}
+    assert load_scenario("capture", {"debris": [sphere]}).has_shapes()
 
 
 def test_a_system_beyond_its_scenarios_declared_model_is_refused(monkeypatch):
@@ -237,8 +241,13 @@ def test_a_system_beyond_its_scenarios_declared_model_is_refused(monkeypatch):
     from tethernet.drivers.buffers import model_switches
     from tethernet.model.scenario import Scenario, load_scenario
 
+    model = assemble(load_scenario("capture-tow-rigid"))
+    assert model_switches(model)[3:] == (True, True)
+    monkeypatch.setattr(Scenario, "has_shapes", lambda self: False)
+    with pytest.raises(RuntimeError, match="other than the cylinder"):
+        model_switches(model)
     model = assemble(load_scenario("capture-tow"))
-    assert model_switches(model)[3] is True
+    assert model_switches(model)[3:] == (True, None)
     monkeypatch.setattr(Scenario, "is_extended", lambda self: False)
     with pytest.raises(RuntimeError, match="beyond the paper's model"):
         model_switches(model)

@@ -20,7 +20,7 @@ from tethernet.drivers.compile_plan import (PLANS_DIR, WORKERS_VARIABLE, availab
                                             usable_plan, write_plan)
 from tethernet.kernels import source_fingerprint
 
-VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-extended") for p in ("", "-parallel")
+VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-extended", "-shapes") for p in ("", "-parallel")
                  for m in ("dopri5", "dopri5-rkc", "semi-implicit"))
 
 

@@ -42,14 +42,17 @@ def test_sample_energy_columns_are_the_catalogue():
 
 
 @pytest.mark.parametrize("method, expected", [
-    ("dopri5", (None, None, None, None)),
-    ("dopri5-rkc", (None, True, None, None)),
-    ("semi-implicit", (True, True, None, None)),
+    ("dopri5", (None, None, None, None, None)),
+    ("dopri5-rkc", (None, True, None, None, None)),
+    ("semi-implicit", (True, True, None, None, None)),
 ])
 def test_method_codes_map_to_their_switches(method, expected):
     assert drive.switches(drive.METHODS[method], False) == expected
     assert drive.switches(drive.METHODS[method], True)[2] is True
-    assert drive.switches(drive.METHODS[method], False, True) == (*expected[:3], True)
+    assert drive.switches(drive.METHODS[method], False, True) == (*expected[:3], True, None)
+    assert drive.switches(drive.METHODS[method], False, True, True) == (*expected[:3], True, True)
+    with pytest.raises(ValueError, match="shaped implies extended"):
+        drive.switches(drive.METHODS[method], False, False, True)
 
 
 def test_unknown_method_code_is_refused():

@@ -113,7 +113,8 @@ def cmd_run(args) -> int:
     from .drivers.compile_plan import variant_name
 
     compiling = _compile_reporter(
-        variant_name(scenario.integrator.method, extended=scenario.is_extended()), args.quiet)
+        variant_name(scenario.integrator.method, extended=scenario.is_extended(),
+                     shaped=scenario.has_shapes()), args.quiet)
     update, close = _progress_bar(scenario.duration, sys.stderr.isatty() and not args.quiet)
     try:
         try:
@@ -151,10 +152,11 @@ def cmd_compile(args) -> int:
     methods = ["dopri5", "dopri5-rkc", "semi-implicit"] if "all" in args.method else args.method
     for method in methods:
         for parallel in ((False, True) if args.parallel else (False,)):
-            for extended in ((False, True) if args.extended else (False,)):
-                variant = variant_name(method, parallel, extended)
+            models = ((False, False), (True, False), (True, True))
+            for extended, shaped in models if args.extended else models[:1]:
+                variant = variant_name(method, parallel, extended, shaped)
                 seconds = compile_kernels(method, parallel, _compile_reporter(variant, False),
-                                          extended)
+                                          extended, shaped)
                 print(f"{variant}: ready ({seconds:.1f} s)")
     print(f"cache: {CACHE.path or CACHE.hint}")
     return 0
@@ -272,7 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also the variants on all cores (integrator.parallel)")
     k.add_argument("--extended", action="store_true",
                    help="also the variants for the capture system's model (moving bodies, "
-                   "shapes, the closing mechanism, the tether)")
+                   "the closing mechanism, the tether; and with debris spheres, boxes and "
+                   "meshes)")
     k.set_defaults(func=cmd_compile)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")

@@ -86,33 +86,35 @@ def new_stepper(model: Model) -> Stepper:
                    damp=damp)
 
 
-def switches(method: str, parallel: bool, extended: bool = False) -> tuple:
-    """The compiled stepper's compile-time switches ``(fixed, split, parallel, extended)`` of a
-    method (``kernels.steppers.drive.switches``). For ``parallel`` it starts numba's thread
+def switches(method: str, parallel: bool, extended: bool = False, shaped: bool = False) -> tuple:
+    """The compiled stepper's compile-time switches ``(fixed, split, parallel, extended,
+    shaped)`` of a method (``kernels.steppers.drive.switches``). For ``parallel`` it starts numba's thread
     pool, which numba starts when it compiles a parallel loop but not when it loads one from
     the cache (the loop then crashed)."""
     if parallel:
         import numba
 
         numba.get_num_threads()
-    return drive.switches(drive.METHODS[method], parallel, extended)
+    return drive.switches(drive.METHODS[method], parallel, extended, shaped)
 
 
 def model_switches(model: Model) -> tuple:
     """The compile-time switches of ``model``'s run; a run whose System has a part of the
-    capture system that its scenario does not declare (``Scenario.is_extended``) is refused,
-    since the paper's kernels would leave that part out."""
+    capture system or a shape that its scenario does not declare (``Scenario.is_extended``,
+    ``has_shapes``) is refused, since the kernels without it would leave that part out."""
     method = model.scenario.integrator.method
-    extended = model.scenario.is_extended()
+    extended, shaped = model.scenario.is_extended(), model.scenario.has_shapes()
     s = model.system
+    if not shaped and np.any((s.debris_type != geometry.CYLINDER)
+                             & (s.debris_type != geometry.GROUND)):
+        raise RuntimeError("the run has debris shapes other than the cylinder and the ground, "
+                           "but Scenario.has_shapes() is False")
     if not extended and (s.line_length.shape[0] or s.body_count or s.driven_bodies
-                         or np.any(s.debris_motion != bodies.FIXED) or np.any(s.force_body >= 0)
-                         or np.any((s.debris_type != geometry.CYLINDER)
-                                   & (s.debris_type != geometry.GROUND))):
-        raise RuntimeError("the run has lines, moving bodies or shapes beyond the paper's "
-                           "model, but Scenario.is_extended() is False")
+                         or np.any(s.debris_motion != bodies.FIXED) or np.any(s.force_body >= 0)):
+        raise RuntimeError("the run has lines or moving bodies beyond the paper's model, but "
+                           "Scenario.is_extended() is False")
     return switches("dopri5" if method == "scipy" else method, bool(s.parallel_threads),
-                    extended)
+                    extended, shaped)
 
 
 def new_samples(model: Model, rows: int) -> Samples:
@@ -165,9 +167,9 @@ def evaluate_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
     """``f(t, y)`` with empty contact memory (for tests and the scipy reference)."""
     mem, work = new_memory_and_work(model, 16)
     dydt = np.zeros_like(y)
-    _, split, parallel, extended = model_switches(model)
+    _, split, parallel, extended, shaped = model_switches(model)
     if not drive.evaluate(t, y, dydt, reference(model.system), reference(mem), reference(work),
-                          split, parallel, extended):
+                          split, parallel, extended, shaped):
         raise IntegrationError(f"more than {len(mem.candidate_i)} self-contact candidate pairs")
     return dydt
 

@@ -44,12 +44,15 @@ MAX_WORKERS = 8
 WORKERS_VARIABLE = "TETHERNET_COMPILE_WORKERS"
 
 
-def variant_name(method: str, parallel: bool = False, extended: bool = False) -> str:
-    """``dopri5``, ``dopri5-parallel``, ``dopri5-extended``, ``dopri5-parallel-extended``, ...:
-    the name of a compiled variant of a method (its cache marker and its plan): on all cores,
-    and with the capture system's model beyond the paper's net (the ``extended`` switch,
-    steppers/drive.py)."""
-    return f"{method}{'-parallel' if parallel else ''}{'-extended' if extended else ''}"
+def variant_name(method: str, parallel: bool = False, extended: bool = False,
+                 shaped: bool = False) -> str:
+    """``dopri5``, ``dopri5-parallel``, ``dopri5-extended``, ``dopri5-parallel-shapes``, ...:
+    the name of a compiled variant of a method (its cache marker and its plan): on all cores;
+    with the capture system's model beyond the paper's net (``-extended``, the ``extended``
+    switch, steppers/drive.py), and also the other debris shapes' contact (``-shapes``, the
+    ``shaped`` switch)."""
+    model = "-shapes" if shaped else "-extended" if extended else ""
+    return f"{method}{'-parallel' if parallel else ''}{model}"
 
 
 def _versions() -> dict:

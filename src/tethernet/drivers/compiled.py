@@ -41,19 +41,20 @@ _compiled: dict[tuple, float] = {}
 
 def compile_kernels(method: str = "dopri5", parallel: bool = False,
                     progress: Callable[[str], None] | None = None,
-                    extended: bool = False) -> float:
+                    extended: bool = False, shaped: bool = False) -> float:
     """Compile (or load from the kernels' cache, ``kernels.CACHE``) the stepper of ``method``
     (serial, or on all cores; with the capture system's model beyond the paper's net where
-    ``extended``: ``Scenario.is_extended``) by running a tiny capture with it once.
+    ``extended``, ``Scenario.is_extended``; with the other debris shapes' contact where
+    ``shaped``, ``Scenario.has_shapes``) by running a tiny capture with it once.
 
     Returns the seconds spent; later calls for the same variant return 0. ``progress`` is
     called with a line of text when compiling starts (not when the cache has every kernel) and
     as each kernel is compiled.
     """
-    key = switches(method, parallel, extended)
+    key = switches(method, parallel, extended, shaped)
     if key in _compiled:
         return 0.0
-    variant = variant_name(method, parallel, extended)
+    variant = variant_name(method, parallel, extended, shaped)
     marker = compiled_marker(variant)
     t0 = time.perf_counter()
     tiny = load_scenario({
@@ -104,10 +105,11 @@ def compile_for(scenarios) -> float:
     seen: dict[tuple, float] = {}
     for s in scenarios:
         key = (s.integrator.method, s.integrator.parallel, s.net.nodes_per_side,
-               s.is_extended())
+               s.is_extended(), s.has_shapes())
         if key not in seen and s.integrator.method != "scipy":
             parallel = bool(s.integrator.parallel and assemble(s).system.parallel_threads)
-            seen[key] = compile_kernels(s.integrator.method, parallel, extended=s.is_extended())
+            seen[key] = compile_kernels(s.integrator.method, parallel,
+                                        extended=s.is_extended(), shaped=s.has_shapes())
     return sum(seen.values())
 
 
@@ -187,7 +189,8 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
     then the progress is reported, the samples are written if ``FLUSH_INTERVAL_S`` has passed
     since they last were, and a SIGINT or SIGTERM stops the run. Returns ``(status, st, mem,
     y, wall, signum)``, ``signum`` the signal that stopped it, or 0."""
-    fixed, split, parallel, extended = switch if switch is not None else model_switches(model)
+    fixed, split, parallel, extended, shaped = (switch if switch is not None
+                                                else model_switches(model))
     mem, work = new_memory_and_work(model)
     st = new_stepper(model)
     smp = new_samples(model, sample_rows(model))
@@ -207,7 +210,7 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
             t_call = time.perf_counter()
             status = steppers.advance(begin, model.stop_time, model.stop_is_sample, stop_index,
                                       y, system_ref, mem_ref, work_ref, st_ref, smp_ref, fixed,
-                                      split, parallel, extended)
+                                      split, parallel, extended, shaped)
             begin = False
             now = time.perf_counter()
             if status == layout.PAUSED:
@@ -241,7 +244,8 @@ def run_compiled(model: Model, path: Path, progress: Callable[[float], None] | N
     ``runner.run``)."""
     compile_s = compile_kernels(model.scenario.integrator.method,
                                 bool(model.system.parallel_threads),
-                                compile_progress, model.scenario.is_extended())
+                                compile_progress, model.scenario.is_extended(),
+                                model.scenario.has_shapes())
     writer = new_writer(model, path)
     writer.set_attrs(compile_time_s=compile_s)
     with marked_failed_if_interrupted(writer):

@@ -64,12 +64,12 @@ def run_scipy(model: Model, path: str | Path, progress=None, raise_on_failure: b
         "scipy.integrate.RK45 with scipy's RMS error norm (integrator.dopri5.norm ignored); samples "
         "from dense output"))
 
-    _, split, parallel, extended = model_switches(model)
+    _, split, parallel, extended, shaped = model_switches(model)
     refs = tuple(map(reference, (system, mem, work, st, smp)))
 
     def fun(t, y):
         dydt = np.empty_like(y)
-        drive.evaluate(t, y, dydt, *refs[:3], split, parallel, extended)
+        drive.evaluate(t, y, dydt, *refs[:3], split, parallel, extended, shaped)
         return dydt
 
     def flush():
@@ -77,7 +77,7 @@ def run_scipy(model: Model, path: str | Path, progress=None, raise_on_failure: b
 
     def sample(t, y):
         drive.sample(t, np.ascontiguousarray(y, dtype=np.float64), *refs, split, parallel,
-                     extended)
+                     extended, shaped)
         if smp.count[0] >= rows:
             flush()
 

@@ -35,7 +35,7 @@ def _note_penetration(scalars, ints, delta, radius, node, other):
 
 
 @kernel
-def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed, extended):
+def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed, extended, shaped):
     """Normal and friction forces of every node-debris contact slot (docs/model.md §6-8): on
     node ``i``, ``F = F_n n + F_t``; on the body, ``-F`` at the contact point
     ``q = x_i - (R_i - delta) n`` (the node's closest point on the body's surface), so its
@@ -49,9 +49,9 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed, ex
     contact forces on the nodes, ``sum F . (v + w x (q - c))`` (external work, W). ``fixed`` not
     None (the compile-time switch of the fixed-step, semi-implicit stepper, which applies the
     friction itself, steppers/verlet.py) leaves the friction out: force, power and bristle
-    rates; the slots' friction outputs stay unset. ``extended`` None (the paper's net: no
-    sphere, box or mesh in the run, steppers/drive.py) compiles the cylinder's and the ground's
-    contact only (geometry.body_contact).
+    rates; the slots' friction outputs stay unset. ``extended`` None (the paper's net,
+    steppers/drive.py) compiles the fixed bodies' only; ``shaped`` None (no sphere, box or mesh
+    in the run) the cylinder's and the ground's contact only (geometry.body_contact).
     """
     n = system.node_count
     s_count = system.slots_per_node
@@ -88,7 +88,7 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed, ex
                 k = slot_index(i, s_count, system.debris_slot_offset[d], f)
                 delta, nx, ny, nz, face = body_contact(
                     dtype, system.geometry_mode, f, px, py, pz, radius, cx, cy, cz, ax, ay, az,
-                    qw, qx, qy, qz, size_x, size_y, size_z, root, system, work, k, extended)
+                    qw, qx, qy, qz, size_x, size_y, size_z, root, system, work, k, shaped)
                 work.slot_delta[k] = delta
                 vx, vy, vz = vel[i, 0], vel[i, 1], vel[i, 2]
                 lever = radius - delta

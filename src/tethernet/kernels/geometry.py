@@ -393,17 +393,17 @@ def shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy, 
 
 @kernel(inline="always")
 def body_contact(debris_type, geometry_mode, face_slot, px, py, pz, radius_node, cx, cy, cz,
-                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, meshes, cache, slot, extended):
+                 ax, ay, az, qw, qx, qy, qz, sx, sy, sz, root, meshes, cache, slot, shaped):
     """One contact slot of a node with a body whose centre is ``c``, axis ``a`` and
     orientation ``q`` (``a = R(q) e_z``), of size ``s`` (``System.debris_size``): the cylinder
     and the ground as in :func:`debris_contact`, the sphere about ``c``; the box and the mesh
     (hierarchy ``root`` of ``meshes``' ``mesh_*`` arrays: the System, or a
     :class:`~tethernet.kernels.state.MeshArrays` from Python; within ``2 R_i``; slot ``slot``'s
     list of nearby triangles in ``cache``, :func:`mesh_contact`) with ``p`` taken into the body
-    frame, ``R(q)^T (p - c)``, and the normal back, ``R(q) n``. ``extended``: the compile-time
+    frame, ``R(q)^T (p - c)``, and the normal back, ``R(q) n``. ``shaped``: the compile-time
     switch (steppers/drive.py) without which only the cylinder and the ground are compiled
     (None: the run has no other shape)."""
-    if extended is not None:
+    if shaped is not None:
         if debris_type != CYLINDER and debris_type != GROUND:
             return shape_contact(debris_type, px, py, pz, radius_node, cx, cy, cz, qw, qx, qy,
                                  qz, sx, sy, sz, root, meshes, cache, slot)

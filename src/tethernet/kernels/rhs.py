@@ -3,8 +3,8 @@ the force terms, each its own kernel -- the threads (threads.py), gravity, the o
 Clohessy-Wiltshire accelerations (orbit.py) and the applied forces (:func:`external_forces`),
 node-debris contact and self-contact (contact.py).
 
-``rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended)`` is a pure function of
-``(t, y, mem)``: it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes
+``rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended, shaped)`` is a pure
+function of ``(t, y, mem)``: it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes
 ``mem``.
 """
 
@@ -88,15 +88,15 @@ def external_forces(t, pos, vel, y, system, force, body_force, body_torque, exte
 
 
 @kernel
-def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended):
+def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended, shaped):
     """``dy/dt`` of the net: ``m_i a_i = sum of thread, external and contact forces``; the
     method's compile-time switches (``kernels/__init__.py``, steppers/drive.py) leave out the
     friction forces where ``fixed`` is not None (the fixed-step stepper applies them as
     impulses, steppers/verlet.py) and the threads' damping where ``split`` is not None (it is
     then a sub-flow of the stepper, steppers/rkc.py), and put the thread forces on all cores
     where ``parallel`` is not None; ``extended`` not None compiles the capture system's parts
-    (steppers/drive.py): the lines, the free bodies' rates, the thrust on bodies and the
-    contact of spheres, boxes and meshes (``contact.debris_forces``). A node of inverse mass 0 (a prescribed chaser)
+    (steppers/drive.py): the lines, the free bodies' rates and the thrust on bodies; ``shaped``
+    not None the contact of spheres, boxes and meshes (``contact.debris_forces``). A node of inverse mass 0 (a prescribed chaser)
     keeps its velocity, and the power of the force that holds it, ``-F . v``, is external
     work."""
     n = system.node_count
@@ -132,7 +132,7 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended):
     p_contact = 0.0
     if system.debris_type.shape[0] > 0:
         p_debris, p_driven = debris_forces(t, pos, vel, y, dydt, bristle_offset(n), system, mem,
-                                           work, fixed, extended)
+                                           work, fixed, extended, shaped)
         p_contact += p_debris
         if extended is not None:
             if system.body_count > 0:

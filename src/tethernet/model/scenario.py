@@ -497,14 +497,18 @@ class Scenario:
     contact_pairs: list[ContactPairConfig] = field(default_factory=list)
 
     # -- derived data ------------------------------------------------------------------
+    def has_shapes(self) -> bool:
+        """Whether a sphere, a box or a mesh is among the debris: only such runs compile those
+        shapes' contact (the ``shaped`` switch, kernels/steppers/drive.py)."""
+        return any(d.type not in ("cylinder", "ground") for d in self.debris)
+
     def is_extended(self) -> bool:
         """Whether the run uses the capture system's model beyond the paper's net: a sphere, a
         box or a mesh among the debris, a free or prescribed body, the closing mechanism or
         the tether (their lines, the chaser and its thrust). Only such runs compile that code
         (the ``extended`` switch, kernels/steppers/drive.py)."""
-        return (self.closing.enabled or self.tether.enabled
-                or any(d.type not in ("cylinder", "ground") or d.motion != "fixed"
-                       for d in self.debris))
+        return (self.closing.enabled or self.tether.enabled or self.has_shapes()
+                or any(d.motion != "fixed" for d in self.debris))
 
     def material_table(self) -> dict[str, Material]:
         """Built-in materials updated with the scenario's own."""

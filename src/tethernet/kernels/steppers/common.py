@@ -115,7 +115,8 @@ def log_full(system, mem):
 
 
 @kernel
-def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel, extended):
+def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, parallel, extended,
+                    shaped):
     """After the step ``t -> t_new`` to ``y`` (``work`` holding the rates' evaluation there):
     bring the contact memory up to date (``memory.update_memory``), evaluate the rates
     ``dydt`` again where that changed ``y``, and count the threads' snaps. Returns a status
@@ -124,7 +125,7 @@ def settle_contacts(t_new, t, y, dydt, system, mem, work, st, fixed, split, para
     if status != OK:
         return status
     if refresh:
-        rhs(t_new, y, dydt, system, mem, work, fixed, split, parallel, extended)
+        rhs(t_new, y, dydt, system, mem, work, fixed, split, parallel, extended, shaped)
         st.counters[RHS_EVALUATIONS] += 1
     st.counters[THREAD_SNAPS] += count_snaps(work.tension, st.taut)
     return OK
@@ -158,13 +159,13 @@ def tangent_basis(nx, ny, nz, face, ax, ay, az):
 
 
 @kernel(inline="always")
-def sample_rates(t, y, system, mem, work, st, split, parallel, extended):
+def sample_rates(t, y, system, mem, work, st, split, parallel, extended, shaped):
     """The rates at a sample's ``(t, y)``, friction included (``rhs.rhs`` into ``st.y_tmp``):
     the forces and contact outputs in ``work`` that :func:`record_sample` then writes. Apart
     from it, so that the sample's kernel does not link the right-hand side's code (numba
     optimises and emits a callee's code again in every kernel that calls it, docs/notes.md,
     "Compile time")."""
-    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel, extended)
+    rhs(t, y, st.y_tmp, system, mem, work, None, split, parallel, extended, shaped)
     st.counters[SAMPLE_EVALUATIONS] += 1
 
 

@@ -77,7 +77,7 @@ def error_norm(err, y, y_new, atol, rtol, norm):
 
 
 @kernel
-def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel, extended):
+def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel, extended, shaped):
     """Hairer-Norsett-Wanner starting step (as scipy's ``select_initial_step``, order 4)."""
     rtol = st.settings.rtol
     # error_norm(x, y, y) is the norm of x scaled by atol + rtol |y|
@@ -88,7 +88,7 @@ def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel, extende
     for c in range(y.shape[0]):
         y1[c] = y[c] + h0 * f0[c]
     f1 = st.k[1]
-    rhs(t + h0, y1, f1, system, mem, work, None, split, parallel, extended)
+    rhs(t + h0, y1, f1, system, mem, work, None, split, parallel, extended, shaped)
     st.counters[RHS_EVALUATIONS] += 1
     diff = st.y_new
     for c in range(y.shape[0]):
@@ -133,7 +133,7 @@ def _dense_pose(system, d, t, y, k, h, theta, extended):
 
 
 @kernel
-def _onset_penetration(theta, t, y, k, h, system, work, extended):
+def _onset_penetration(theta, t, y, k, h, system, work, extended, shaped):
     """Penetration of the newest contact at ``t + theta h`` on the dense output."""
     if work.ints[INT_NEW_KIND] == 1:
         i = work.ints[INT_NEW_A]
@@ -157,12 +157,12 @@ def _onset_penetration(theta, t, y, k, h, system, work, extended):
         system.debris_type[d], system.geometry_mode, f, _dense(y, k, h, theta, 3 * i),
         _dense(y, k, h, theta, 3 * i + 1), _dense(y, k, h, theta, 3 * i + 2),
         system.node_radius[i], cx, cy, cz, ax, ay, az, qw, qx, qy, qz, size[d, 0], size[d, 1],
-        size[d, 2], system.debris_mesh_root[d], system, work, slot, extended)
+        size[d, 2], system.debris_mesh_root[d], system, work, slot, shaped)
     return delta
 
 
 @kernel
-def locate_onset(t, y, k, h, system, work, extended):
+def locate_onset(t, y, k, h, system, work, extended, shaped):
     """Step fraction ``theta`` at which the newest contact's penetration reaches half the
     onset tolerance, by bisection on the dense output; -1 if it cannot be bracketed."""
     if work.ints[INT_NEW_KIND] == 1:
@@ -173,13 +173,13 @@ def locate_onset(t, y, k, h, system, work, extended):
     target = 0.5 * system.onset_tolerance * radius
     lo = 0.0
     hi = 1.0
-    if _onset_penetration(lo, t, y, k, h, system, work, extended) >= target:
+    if _onset_penetration(lo, t, y, k, h, system, work, extended, shaped) >= target:
         return -1.0
-    if _onset_penetration(hi, t, y, k, h, system, work, extended) <= target:
+    if _onset_penetration(hi, t, y, k, h, system, work, extended, shaped) <= target:
         return -1.0
     for _ in range(50):
         mid = 0.5 * (lo + hi)
-        if _onset_penetration(mid, t, y, k, h, system, work, extended) > target:
+        if _onset_penetration(mid, t, y, k, h, system, work, extended, shaped) > target:
             hi = mid
         else:
             lo = mid
@@ -203,7 +203,7 @@ def _largest_error_node(err, y, y_new, atol, rtol, n):
 
 
 @kernel
-def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extended):
+def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extended, shaped):
     """Take accepted steps until ``t == target``; returns a status code. Returns ``PAUSED``
     after the step that brings the accepted steps to ``st.pause_at[0]``; called again, it goes
     on as if it had not returned. ``split``: None, or the damping's sub-flow around each step
@@ -233,7 +233,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extende
             for c in range(n_state):
                 base[c] = y[c]
             damp_state(0.0, 0.5 * h, 0.0, base, system, st, parallel)
-            rhs(t, base, k[0], system, mem, work, None, split, parallel, extended)
+            rhs(t, base, k[0], system, mem, work, None, split, parallel, extended, shaped)
             st.counters[RHS_EVALUATIONS] += 1
         # stages 2..6, then the first-same-as-last stage at y_new (row 6 of A is B). A step
         # that lands on a stop takes its sixth stage (c = 1, in the solution) just before it:
@@ -250,7 +250,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extende
                     for c in range(n_state):
                         stage_y[c] += a * k[q, c]
             rhs(t_new if s == 6 else last if s == 5 else t + C[s] * h, stage_y, k[s], system,
-                mem, work, None, split, parallel, extended)
+                mem, work, None, split, parallel, extended, shaped)
         st.counters[RHS_EVALUATIONS] += 6
         for c in range(n_state):
             err[c] = 0.0
@@ -263,7 +263,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extende
         if e <= 1.0:
             if work.scalars[SCALAR_NEW_RATIO] > system.onset_tolerance and \
                     retries < MAX_ONSET_RETRIES:
-                theta = locate_onset(t, base, k, h, system, work, extended)
+                theta = locate_onset(t, base, k, h, system, work, extended, shaped)
                 if 0.0 < theta < 1.0 and theta * h > min_step:
                     clock[CLOCK_STEP] = theta * h
                     retries += 1
@@ -280,7 +280,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extende
                 k[0, c] = k[6, c]
             st.counters[ACCEPTED] += 1
             status = settle_contacts(t_new, t, y, k[0], system, mem, work, st, None, split,
-                                     parallel, extended)
+                                     parallel, extended, shaped)
             if status != OK:
                 return status
             pause = step_done(y, system, work, st, smp)

@@ -18,12 +18,14 @@ dopri5-rkc       None     True     dopri5.integrate_to, rkc.py's damping around 
 semi-implicit    True     True     verlet.integrate_fixed, rkc.py's damping after steps
 ===============  =======  =======  ==================================================
 
-A fourth switch, ``extended``, is True only in runs of the capture system's model beyond the
-paper's net (``Scenario.is_extended``): a sphere, a box or a mesh among the debris, a free or
-prescribed body, a line (the drawstring, a tether's winch line) or a thrust on a body. Only
-they compile those shapes' contact (``geometry.shape_contact``, the mesh's tree walk), the
-lines (lines.py), the free bodies' rates, their thrust and the sample's and the steppers'
-code for them: the paper's scenarios compile none of it.
+Two more switches say which of the model a run uses. ``extended`` is True only in runs of the
+capture system's model beyond the paper's net (``Scenario.is_extended``): a free or prescribed
+body, a line (the drawstring, a tether's winch line), a thrust on a body, or a sphere, a box
+or a mesh among the debris. Only they compile the lines (lines.py), the moving bodies' poses,
+rates and thrust, and the sample's and the steppers' code for them. ``shaped`` (which implies
+``extended``) is True only in runs with a sphere, a box or a mesh (``Scenario.has_shapes``):
+only they compile those shapes' contact (``geometry.shape_contact``, the mesh's tree walk).
+The paper's scenarios compile none of it.
 
 These are the kernels' entries, the only ones that Python calls and that take the model's state
 tuples (every other such kernel has no Python wrapper, ``kernels.kernel``): :func:`advance`
@@ -48,22 +50,26 @@ SEMI_IMPLICIT = 2
 METHODS = {"dopri5": DOPRI5, "dopri5-rkc": DOPRI5_RKC, "semi-implicit": SEMI_IMPLICIT}
 
 
-def switches(method: int, parallel: bool, extended: bool = False) -> tuple:
-    """The compile-time switches ``(fixed, split, parallel, extended)`` of the method code
-    ``method`` (:data:`METHODS`; module docstring), on all cores or not, with the capture
-    system's model or the paper's net only: each True, or None where the run does not use it."""
+def switches(method: int, parallel: bool, extended: bool = False, shaped: bool = False) -> tuple:
+    """The compile-time switches ``(fixed, split, parallel, extended, shaped)`` of the method
+    code ``method`` (:data:`METHODS`; module docstring), on all cores or not, with the capture
+    system's model or the paper's net only, with the other debris shapes or not (``shaped``
+    implies ``extended``): each True, or None where the run does not use it."""
     if method not in METHODS.values():
         raise ValueError(f"unknown method code {method}: one of {sorted(METHODS.values())}")
+    if shaped and not extended:
+        raise ValueError("the shapes' switch needs the capture system's (shaped implies "
+                         "extended)")
 
     def on(flag: bool):
         return True if flag else None
 
     return (on(method == SEMI_IMPLICIT), on(method in (DOPRI5_RKC, SEMI_IMPLICIT)),
-            on(parallel), on(extended))
+            on(parallel), on(extended), on(shaped))
 
 
 @kernel
-def start(y, system, mem, work, st, fixed, split, parallel, extended):
+def start(y, system, mem, work, st, fixed, split, parallel, extended, shaped):
     """Evaluate the rates at ``(t0, y0)`` (``rhs.rhs`` with the method's switches), register
     the contacts present at ``t0`` and pick the first step."""
     t = st.clock[CLOCK_TIME]
@@ -72,22 +78,23 @@ def start(y, system, mem, work, st, fixed, split, parallel, extended):
         st.fail[FAIL_WHERE] = mem.candidate_i.shape[0]
         st.fail[FAIL_OTHER] = mem.candidate_i.shape[0]
         return PAIR_OVERFLOW
-    rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel, extended)
+    rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel, extended, shaped)
     st.counters[RHS_EVALUATIONS] += 1
     count_snaps(work.tension, st.taut)  # sets the threads' state at t0; no snap yet
     status, refresh = update_memory(t, t, y, system, mem, work, st.fail, st.atol, extended)
     if refresh:
-        rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel, extended)
+        rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel, extended, shaped)
         st.counters[RHS_EVALUATIONS] += 1
     if st.clock[CLOCK_STEP] <= 0.0:
         st.clock[CLOCK_STEP] = initial_step(t, y, st.k[0], system, mem, work, st,
-                                            int(st.settings.norm), split, parallel, extended)
+                                            int(st.settings.norm), split, parallel, extended,
+                                            shaped)
     return status
 
 
 @kernel(entry=True)
 def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp, fixed,
-            split, parallel, extended):
+            split, parallel, extended, shaped):
     """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
     in ``stop_is_sample``; return a status code (``DONE``, ``BUFFER_FULL``, ``LOG_FULL``,
     ``PAUSED`` or a negative failure). ``begin``: first :func:`start` the integration at
@@ -98,7 +105,7 @@ def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, 
     The one entry of the compiled steppers (numba compiles a kernel again into every kernel
     that calls it, docs/notes.md, "Compile time")."""
     if begin:
-        status = start(y, system, mem, work, st, fixed, split, parallel, extended)
+        status = start(y, system, mem, work, st, fixed, split, parallel, extended, shaped)
         if status != DONE:
             return status
     capacity = smp.time.shape[0]
@@ -107,34 +114,34 @@ def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, 
             return BUFFER_FULL
         if fixed is None:
             status = integrate_to(stop_time[stop_index[0]], y, system, mem, work, st, smp,
-                                  split, parallel, extended)
+                                  split, parallel, extended, shaped)
         else:
             status = integrate_fixed(stop_time[stop_index[0]], y, system, mem, work, st, smp,
-                                     split, parallel, extended)
+                                     split, parallel, extended, shaped)
         if status != DONE:
             return status
         if stop_is_sample[stop_index[0]]:
             sample_rates(st.clock[CLOCK_TIME], y, system, mem, work, st, split, parallel,
-                         extended)
+                         extended, shaped)
             record_sample(st.clock[CLOCK_TIME], y, system, work, smp, extended)
         stop_index[0] += 1
     return DONE
 
 
 @kernel(entry=True)
-def evaluate(t, y, dydt, system, mem, work, split, parallel, extended):
+def evaluate(t, y, dydt, system, mem, work, split, parallel, extended, shaped):
     """``dydt = f(t, y)`` (``rhs.rhs``), the self-contact candidates at ``y`` found first;
     returns False where there are more than ``mem`` holds (nothing evaluated). ``system``,
     ``mem``, ``work``: references (``refs.reference``)."""
     if system.self_contact and not find_candidates(y, system, mem, work):
         return False
-    rhs(t, y, dydt, system, mem, work, None, split, parallel, extended)
+    rhs(t, y, dydt, system, mem, work, None, split, parallel, extended, shaped)
     return True
 
 
 @kernel(entry=True)
-def sample(t, y, system, mem, work, st, smp, split, parallel, extended):
+def sample(t, y, system, mem, work, st, smp, split, parallel, extended, shaped):
     """Record the sample at ``(t, y)`` into the next row of ``smp`` (``common.record_sample``);
     ``system`` to ``smp``: references (``refs.reference``)."""
-    sample_rates(t, y, system, mem, work, st, split, parallel, extended)
+    sample_rates(t, y, system, mem, work, st, split, parallel, extended, shaped)
     record_sample(t, y, system, work, smp, extended)

@@ -450,7 +450,7 @@ def _settle(y, y_cur, f_start, f_cur):
 
 
 @kernel
-def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, extended):
+def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, extended, shaped):
     """Take steps of ``time_step``, cut by :func:`contact_step_limit`, to keep every node within
     ``max_displacement_fraction`` of its radius, and to land on ``target``, until
     ``t == target``; returns a status code. ``st.k[0]`` holds ``dy/dt`` (friction left out) at
@@ -486,10 +486,10 @@ def integrate_fixed(target, y, system, mem, work, st, smp, split, parallel, exte
             if system.body_count > 0:
                 predict_bodies(y_new, y_cur, f, h, system)
             step_winches(True, y_new, y_cur, f, f_new, h, system)
-        rhs(t_new, y_new, f_new, system, mem, work, True, split, parallel, extended)
+        rhs(t_new, y_new, f_new, system, mem, work, True, split, parallel, extended, shaped)
         st.counters[RHS_EVALUATIONS] += 1
         status = settle_contacts(t_new, t, y_new, f_new, system, mem, work, st, True, split,
-                                 parallel, extended)
+                                 parallel, extended, shaped)
         if status != OK:
             _settle(y, y_cur, f_start, f)
             return status
