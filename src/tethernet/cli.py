@@ -80,7 +80,7 @@ def _compile_reporter(variant: str, quiet: bool):
     marker = compiled_marker(variant)
     said = []
     if not quiet and (marker is None or not marker.exists()):
-        print(f"compiling the {variant} kernels once, about a minute on 2 cores, less on more; "
+        print(f"compiling the {variant} kernels once, under a minute on 2 cores, less on more; "
               f"later runs load them from the cache ({CACHE.path or CACHE.hint})",
               file=sys.stderr, flush=True)
         said.append(True)
