@@ -279,8 +279,8 @@ def _integrate_to(target, model, y, mem, work, st, smp, begin=False):
     first (rates, contacts and first step at ``y``)."""
     status = drive.advance(begin, np.array([target]), np.array([False]),
                            np.zeros(1, dtype=np.int64), y,
-                           *map(reference, (model.system, mem, work, st, smp)), None, None, None,
-                           None)
+                           *map(reference, (model.system, mem, work, st, smp)),
+                           *buffers.model_switches(model))
     assert status == layout.DONE
 
 

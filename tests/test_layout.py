@@ -7,7 +7,7 @@ import pytest
 
 import tethernet
 from tethernet.drivers import DRIVERS, driver
-from tethernet.drivers.buffers import new_memory_and_work, new_stepper
+from tethernet.drivers.buffers import model_switches, new_memory_and_work, new_stepper
 from tethernet.kernels import layout
 from tethernet.kernels.refs import reference
 from tethernet.kernels.steppers import drive
@@ -97,8 +97,8 @@ def _pressed_on_the_cylinder(height: float, depth: float):
     y[3 * n: 6 * n] = 0.0
     y[3 * i: 3 * i + 3] = c + np.array([rc + system.node_radius[i] - depth, 0.0, height])
     mem, work = new_memory_and_work(model)
-    assert drive.evaluate(0.0, y, np.zeros_like(y), *map(reference, (system, mem, work)), None,
-                          None, None)
+    assert drive.evaluate(0.0, y, np.zeros_like(y), *map(reference, (system, mem, work)),
+                          *model_switches(model)[1:])
     return model, i, work
 
 
@@ -133,7 +133,8 @@ def test_body_force_balances_the_contacts(capture_short_bristle_run):
         y = model.y0.copy()
         y[: 3 * n] = positions[row].ravel()
         y[3 * n: 6 * n] = velocities[row].ravel()
-        assert drive.evaluate(float(times[row]), y, np.zeros_like(y), *refs, None, None, None)
+        assert drive.evaluate(float(times[row]), y, np.zeros_like(y), *refs,
+                              *model_switches(model)[1:])
         touching = work.slot_delta > 0.0
         if not touching.any():
             continue
