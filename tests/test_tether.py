@@ -346,6 +346,27 @@ def test_a_rigid_chasers_numbering_and_masses():
     assert model.y0[3 * 40: 3 * 41] == pytest.approx(point + 0.25 * (apex - point), abs=1e-12)
 
 
+def test_the_target_is_the_first_body_neither_ground_nor_chaser():
+    """The capture's target (its closure event, its campaign metrics) is the first body that is
+    neither the ground nor a rigid chaser: none beside a lone chaser; debris 0 of
+    ``capture-tow-rigid``, whose chaser is debris 1; the cylinder behind a ground listed
+    first."""
+    from tethernet.campaign.metrics import target_body
+
+    assert _rigid_chaser().target_index() is None
+    s = load_scenario("capture-tow-rigid")
+    assert s.chaser.body == 1 and s.target_index() == 0 and target_body(s) is s.debris[0]
+    assert assemble(s).system.closure_debris == 0
+    cylinder = load_scenario("capture").debris[0]
+    ground = {"type": "ground", "center": [0.0, 0.0, -5.0], "axis": [0.0, 0.0, 1.0]}
+    s = load_scenario("capture", {"debris": [ground, {"type": "cylinder",
+                                                      "center": list(cylinder.center),
+                                                      "radius": cylinder.radius,
+                                                      "height": cylinder.height}]})
+    assert s.target_index() == 1 and target_body(s) is s.debris[1]
+    assert assemble(s).system.closure_debris == 1
+
+
 def test_a_rigid_chasers_input_is_checked():
     base = {"name": "x", "tether": {"enabled": True}}
     with pytest.raises(ScenarioError, match=r"chaser.body = 1 is not allowed: expected the "

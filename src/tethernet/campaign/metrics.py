@@ -151,11 +151,9 @@ def opening_ratio(corner_points, center, axis, radius: float) -> float:
 
 
 def target_body(scenario):
-    """The first body among the debris that is not the ground or a rigid chaser (the closure
-    event's), or None."""
-    chaser = scenario.chaser.body if scenario.tether.enabled else None
-    return next((d for k, d in enumerate(scenario.debris) if d.type != "ground" and k != chaser),
-                None)
+    """The capture's target among the debris (``Scenario.target_index``), or None."""
+    k = scenario.target_index()
+    return None if k is None else scenario.debris[k]
 
 
 def _peak(results, name: str, columns: tuple = (), block: int = 256) -> float:

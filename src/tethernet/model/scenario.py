@@ -497,6 +497,14 @@ class Scenario:
     contact_pairs: list[ContactPairConfig] = field(default_factory=list)
 
     # -- derived data ------------------------------------------------------------------
+    def target_index(self) -> int | None:
+        """The index among the debris of the capture's target (its closure event and its
+        campaign metrics): the first body that is neither the ground nor a rigid chaser
+        (``chaser.body``); None without one."""
+        chaser = self.chaser.body if self.tether.enabled else None
+        return next((k for k, d in enumerate(self.debris)
+                     if d.type != "ground" and k != chaser), None)
+
     def has_shapes(self) -> bool:
         """Whether a sphere, a box or a mesh is among the debris: only such runs compile those
         shapes' contact (the ``shaped`` switch, kernels/steppers/drive.py)."""

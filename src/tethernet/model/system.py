@@ -221,12 +221,10 @@ def assemble(s: Scenario, net: Net | None = None,
             tables["c_lin"][i, d] = (2.0 * s.contact.linear_damping_ratio
                                      * math.sqrt(net.node_mass[i] * k_lin))
 
-    bodies_shaped = [k for k, d in enumerate(s.debris)
-                     if d.type != "ground" and not (s.tether.enabled and k == s.chaser.body)]
-    # closure: the corner masses about the first body's axis (a net with corner masses), the
-    # target: a rigid chaser is none
+    # closure: the corner masses about the target's axis (a net with corner masses)
     has_corners = net.nodes_per_side >= 2 and net.node_count >= net.nodes_per_side ** 2 + 4
-    closure = bodies_shaped[0] if bodies_shaped and has_corners else -1
+    target = s.target_index()
+    closure = target if target is not None and has_corners else -1
     closure_radius = shapes.closure_radius(s.debris[closure]) if closure >= 0 else 0.0
 
     closing = closing_line(s, net, materials)
