@@ -178,8 +178,8 @@ def test_first_run_says_it_compiles_its_own_method_only_then_loads(tmp_path):
     """A first run with an empty cache says at once that it compiles, and compiles dopri5's
     kernels of the paper's net only: no semi-implicit stepper, damping sub-flow, parallel loop,
     contact of the other debris shapes, line, free body's rates or thrust on a body reaches the
-    cache (the run's switches are None, and numba prunes those branches before typing). A second process then compiles nothing (counted by numba's
-    compile events)."""
+    cache (the run's switches are None, and numba prunes those branches before typing). A
+    second process then compiles nothing (counted by numba's compile events)."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "TETHERNET_CACHE_DIR": ""}
     p = subprocess.run([sys.executable, "-m", "tethernet", "run", "deployment",
                         "--no-figures", "--set", "duration=0.05", "--out",

@@ -88,9 +88,9 @@ def new_stepper(model: Model) -> Stepper:
 
 def switches(method: str, parallel: bool, extended: bool = False, shaped: bool = False) -> tuple:
     """The compiled stepper's compile-time switches ``(fixed, split, parallel, extended,
-    shaped)`` of a method (``kernels.steppers.drive.switches``). For ``parallel`` it starts numba's thread
-    pool, which numba starts when it compiles a parallel loop but not when it loads one from
-    the cache (the loop then crashed)."""
+    shaped)`` of a method (``kernels.steppers.drive.switches``). For ``parallel`` it starts
+    numba's thread pool, which numba starts when it compiles a parallel loop but not when it
+    loads one from the cache (the loop then crashed)."""
     if parallel:
         import numba
 

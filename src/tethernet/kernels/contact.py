@@ -50,8 +50,9 @@ def debris_forces(t, pos, vel, y, dydt, bristle_at, system, mem, work, fixed, ex
     None (the compile-time switch of the fixed-step, semi-implicit stepper, which applies the
     friction itself, steppers/verlet.py) leaves the friction out: force, power and bristle
     rates; the slots' friction outputs stay unset. ``extended`` None (the paper's net,
-    steppers/drive.py) compiles the fixed bodies' only; ``shaped`` None (no sphere, box or mesh
-    in the run) the cylinder's and the ground's contact only (geometry.body_contact).
+    steppers/drive.py) compiles the fixed bodies' contact only; ``shaped`` None (no sphere,
+    box or mesh in the run) the cylinder's and the ground's contact only
+    (geometry.body_contact).
     """
     n = system.node_count
     s_count = system.slots_per_node

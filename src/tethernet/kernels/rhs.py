@@ -4,8 +4,8 @@ Clohessy-Wiltshire accelerations (orbit.py) and the applied forces (:func:`exter
 node-debris contact and self-contact (contact.py).
 
 ``rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended, shaped)`` is a pure
-function of ``(t, y, mem)``: it writes ``dydt`` and per-evaluation outputs into ``work`` and never changes
-``mem``.
+function of ``(t, y, mem)``: it writes ``dydt`` and per-evaluation outputs into ``work`` and
+never changes ``mem``.
 """
 
 import math
@@ -96,9 +96,9 @@ def rhs(t, y, dydt, system, mem, work, fixed, split, parallel, extended, shaped)
     then a sub-flow of the stepper, steppers/rkc.py), and put the thread forces on all cores
     where ``parallel`` is not None; ``extended`` not None compiles the capture system's parts
     (steppers/drive.py): the lines, the free bodies' rates and the thrust on bodies; ``shaped``
-    not None the contact of spheres, boxes and meshes (``contact.debris_forces``). A node of inverse mass 0 (a prescribed chaser)
-    keeps its velocity, and the power of the force that holds it, ``-F . v``, is external
-    work."""
+    not None the contact of spheres, boxes and meshes (``contact.debris_forces``). A node of
+    inverse mass 0 (a prescribed chaser) keeps its velocity, and the power of the force that
+    holds it, ``-F . v``, is external work."""
     n = system.node_count
     pos = y[: velocity_offset(n)].reshape((n, 3))
     vel = y[velocity_offset(n): bristle_offset(n)].reshape((n, 3))
