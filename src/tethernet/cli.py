@@ -150,10 +150,11 @@ def cmd_compile(args) -> int:
     from .drivers.compile_plan import variant_name
 
     methods = ["dopri5", "dopri5-rkc", "semi-implicit"] if "all" in args.method else args.method
+    # (extended, shaped): the paper's net, the capture system's model, that with the shapes
+    models = ((False, False), (True, False), (True, True)) if args.extended else ((False, False),)
     for method in methods:
         for parallel in ((False, True) if args.parallel else (False,)):
-            models = ((False, False), (True, False), (True, True))
-            for extended, shaped in models if args.extended else models[:1]:
+            for extended, shaped in models:
                 variant = variant_name(method, parallel, extended, shaped)
                 seconds = compile_kernels(method, parallel, _compile_reporter(variant, False),
                                           extended, shaped)
