@@ -10,7 +10,7 @@ angular velocity ``omega`` (rad/s, body frame). Its equations (:func:`free_body_
     I omega' = tau - omega x (I omega),
 
 ``F`` and ``tau`` (body frame) the contacts' force and torque about ``c``; in orbit
-(``System.mean_motion`` not 0, orbit.py) ``M v'`` adds the Clohessy-Wiltshire force and
+(``System.orbit_terms[0]`` not 0, orbit.py) ``M v'`` adds the Clohessy-Wiltshire force and
 ``I omega'`` the terms of the frame's rotation and the gravity-gradient torque, ``omega`` being
 relative to Hill's frame. A prescribed body
 moves at the constant velocity ``v`` and spins at the constant world angular velocity ``w``
@@ -194,9 +194,10 @@ def free_body_rates(y, dydt, system, force, torque):
         dydt[b + BODY_VELOCITY + 1] = force[d, 1] / m + gy
         dydt[b + BODY_VELOCITY + 2] = force[d, 2] / m + gz
         power += m * (gx * vx + gy * vy + gz * vz)
-        n = system.mean_motion
-        if n != 0.0:
-            ax, ay, az = hill_acceleration(n, system.orbit_axes, system.orbit_origin,
+        orbit = system.orbit_terms[0] != 0.0
+        if orbit:
+            ax, ay, az = hill_acceleration(system.orbit_terms, system.orbit_axes,
+                                           system.orbit_origin,
                                            y[b + BODY_CENTER], y[b + BODY_CENTER + 1],
                                            y[b + BODY_CENTER + 2], vx, vy, vz)
             dydt[b + BODY_VELOCITY] += ax
@@ -212,12 +213,12 @@ def free_body_rates(y, dydt, system, force, torque):
         rx = tx - (wy * lz - wz * ly)
         ry = ty - (wz * lx - wx * lz)
         rz = tz - (wx * ly - wy * lx)
-        if n != 0.0:
+        if orbit:
             axes = system.orbit_axes
             ex, ey, ez = rotate_back(uw, ux, uy, uz, axes[0, 0], axes[0, 1], axes[0, 2])
             nx, ny, nz = rotate_back(uw, ux, uy, uz, axes[2, 0], axes[2, 1], axes[2, 2])
-            fx, fy, fz, p_frame = frame_angular_rate(n, inertia, wx, wy, wz, ex, ey, ez,
-                                                     nx, ny, nz)
+            fx, fy, fz, p_frame = frame_angular_rate(system.orbit_terms, inertia, wx, wy, wz,
+                                                     ex, ey, ez, nx, ny, nz)
             rx += fx
             ry += fy
             rz += fz

@@ -26,7 +26,7 @@ from .threads import thread_forces, thread_forces_parallel
 @kernel
 def external_forces(t, pos, vel, y, system, force, body_force, body_torque, extended):
     """Add gravity ``m g``, the orbit's ``m a`` (``orbit.hill_acceleration``, where
-    ``system.mean_motion`` is not 0) and the applied forces active at ``t``: on node
+    ``system.orbit_terms[0]`` is not 0) and the applied forces active at ``t``: on node
     ``system.force_node[a]``, in the world frame or, where ``system.force_from[a] = j >= 0``,
     its first component along ``x_i - x_j`` (the chaser's thrust along its tether); or, where
     ``system.force_body[a] = d >= 0`` (a rigid chaser's thrust), on debris ``d`` at its point
@@ -45,10 +45,10 @@ def external_forces(t, pos, vel, y, system, force, body_force, body_torque, exte
             force[i, 1] += m * gy
             force[i, 2] += m * gz
             power += m * (gx * vel[i, 0] + gy * vel[i, 1] + gz * vel[i, 2])
-    if system.mean_motion != 0.0:
+    if system.orbit_terms[0] != 0.0:
         for i in range(pos_count):
             m = system.node_mass[i]
-            ax, ay, az = hill_acceleration(system.mean_motion, system.orbit_axes,
+            ax, ay, az = hill_acceleration(system.orbit_terms, system.orbit_axes,
                                            system.orbit_origin, pos[i, 0], pos[i, 1],
                                            pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2])
             force[i, 0] += m * ax

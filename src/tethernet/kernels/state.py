@@ -36,7 +36,8 @@ class System(NamedTuple):
     #                                  B threads across two parts are in both)
     class_start: np.ndarray          # (2 PARTS + 1,) int: where each class begins
     gravity: np.ndarray              # (3,) m/s^2
-    mean_motion: float               # rad/s of the reference orbit; 0: no orbit (orbit.py)
+    orbit_terms: np.ndarray          # (4,) the frame's rate (rad/s; 0: no orbit), the radial
+    #                                  and normal stiffnesses and 3 n^2 (1/s^2; orbit.py)
     orbit_origin: np.ndarray         # (3,) m, the world point on the reference orbit
     orbit_axes: np.ndarray           # (3, 3) rows: radial, along-track, orbit normal (world)
     force_node: np.ndarray           # (M,) int

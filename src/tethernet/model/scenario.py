@@ -113,9 +113,11 @@ class EnvironmentConfig:
     gravity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
-# the Earth's gravitational parameter (m^3/s^2) and equatorial radius (m), docs/model.md §14.4
+# the Earth's gravitational parameter (m^3/s^2), equatorial radius (m) and second zonal
+# harmonic (EGM2008's unnormalised J2), docs/model.md §14.4
 MU_EARTH = 3.986004418e14
 R_EARTH = 6378.137e3
+J2_EARTH = 1.08262668e-3
 
 
 @dataclass(frozen=True)
@@ -125,13 +127,17 @@ class OrbitConfig:
     motion ``sqrt(mu / (R_E + altitude)^3)``) or ``mean_motion`` (rad/s); neither (the default)
     is no orbit. ``origin`` is the world point on the reference orbit; ``radial`` (outward) and
     ``along_track`` are Hill's x and y axes as world directions, orthogonal (the orbit normal is
-    ``radial x along_track``)."""
+    ``radial x along_track``). ``j2 = true`` adds the Earth's oblateness in Schweighart and
+    Sedwick's linearised form, for a reference orbit of ``altitude`` and ``inclination_deg``
+    (degrees, 0 to 180; used only with ``j2``)."""
 
     altitude: float | None = field(default=None, metadata=POSITIVE)  # m
     mean_motion: float | None = field(default=None, metadata=POSITIVE)  # rad/s
     origin: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # m
     radial: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])
     along_track: list[float] = field(default_factory=lambda: [0.0, 1.0, 0.0])
+    j2: bool = False
+    inclination_deg: float = 0.0
 
     def rate(self) -> float:
         """The mean motion ``n`` (rad/s), 0 without an orbit."""
@@ -140,6 +146,25 @@ class OrbitConfig:
         if self.altitude is not None:
             return math.sqrt(MU_EARTH / (R_EARTH + self.altitude) ** 3)
         return 0.0
+
+    def j2_factor(self) -> float:
+        """Schweighart and Sedwick's ``s = 3 J2 R_E^2 / (8 r^2) (1 + 3 cos 2i)`` of the
+        reference orbit (radius ``r = R_E + altitude``, inclination ``i``); 0 without ``j2``."""
+        if not self.j2:
+            return 0.0
+        r = R_EARTH + self.altitude
+        return (3.0 * J2_EARTH * R_EARTH ** 2 / (8.0 * r * r)
+                * (1.0 + 3.0 * math.cos(2.0 * math.radians(self.inclination_deg))))
+
+    def terms(self) -> tuple[float, float, float, float]:
+        """The coefficients of the relative motion (docs/model.md §14.4, ``kernels/orbit.py``):
+        the frame's rate ``n c`` (rad/s), the radial and normal stiffnesses ``(5 c^2 - 2) n^2``
+        and ``(3 c^2 - 2) n^2`` and the gravity gradient's ``3 n^2`` (1/s^2), with ``c =
+        sqrt(1 + s)`` (``j2_factor``); without ``j2`` ``c = 1``, so ``n``, ``3 n^2``, ``n^2``,
+        ``3 n^2``: the Clohessy-Wiltshire equations. All 0 without an orbit."""
+        n = self.rate()
+        c = math.sqrt(1.0 + self.j2_factor())
+        return (n * c, (5.0 * c * c - 2.0) * n * n, (3.0 * c * c - 2.0) * n * n, 3.0 * n * n)
 
 
 @dataclass(frozen=True)
@@ -838,6 +863,18 @@ def _check_orbit(o: OrbitConfig) -> None:
     if o.altitude is not None and o.mean_motion is not None:
         raise ScenarioError(f"orbit.mean_motion = {o.mean_motion!r} is not allowed with "
                             f"orbit.altitude = {o.altitude!r}: give one of the two")
+    if o.j2 and o.altitude is None:
+        raise ScenarioError("orbit.j2 = true needs orbit.altitude (m): J2's terms depend on the "
+                            "reference orbit's radius, which orbit.mean_motion alone does not "
+                            "give" + (f" (orbit.mean_motion = {o.mean_motion!r})"
+                                      if o.mean_motion is not None else ""))
+    if not 0.0 <= o.inclination_deg <= 180.0:
+        raise ScenarioError(f"orbit.inclination_deg = {o.inclination_deg!r} is not allowed: "
+                            "expected a number in [0, 180] (degrees)")
+    if o.inclination_deg != 0.0 and not o.j2:
+        raise ScenarioError(f"orbit.inclination_deg = {o.inclination_deg!r} is not allowed "
+                            "with orbit.j2 = false: the inclination enters only J2's terms "
+                            "(set orbit.j2 = true, or leave the inclination out)")
     _vector("orbit.origin", o.origin)
     _vector("orbit.radial", o.radial, unit=True)
     _vector("orbit.along_track", o.along_track, unit=True)
