@@ -424,6 +424,61 @@ def test_a_rigid_chaser_keeps_the_momenta_and_is_turned_by_its_tether(
     assert r.summary["energy_balance_error"] < (1e-2 if method == "semi-implicit" else 1e-4)
 
 
+@pytest.mark.slow
+def test_a_tether_winds_onto_a_spinning_drum_as_a_line_on_a_cylinder(
+        tmp_path, system_angular_momentum):
+    """The rigid chaser a free 2000 kg drum (radius R = 0.5 m, axis X) spinning at 3 rad/s, its
+    3 m tether in 12 segments from the lowest point of its rim straight down to a 3 x 3 net at
+    rest, no friction: the turning drum winds the tether on (by 2 s more than 250 deg of it
+    lies on the drum, and the net is drawn in from 3.5 m to under 1 m of the axis), and the
+    tether keeps the kinematics of an inextensible line on a cylinder: with ``psi`` the angle
+    from the tether's point on the drum back to where the tether leaves it (the tangent point
+    seen from the net's centre node, at distance ``D`` from the axis), the free length ``sqrt(D^2
+    - rho^2)`` is ``L - rho psi`` to 0.07 m (2 % of ``L``: 0.25 m chords on the curve, and the
+    net's own extent), ``rho`` the radius of the tether nodes' centres on the drum (``R`` plus
+    their sphere's). No node enters the drum, and nothing external acts: the momentum and the
+    angular momentum of net, tether and drum about their centre of mass stay to rounding, and
+    the energy balance closes to 1e-6."""
+    from tethernet.model.rigid import rotation_matrix
+
+    length, radius = 3.0, 0.5
+    s = load_scenario({
+        "name": "winding", "duration": 2.0,
+        "net": {"nodes_per_side": 3, "mesh_length": 0.5, "corner_thread_length": 0.70711},
+        "initial": {"corner_mass_velocity": [0.0, 0.0, 0.0], "center": [0.0, 0.0, 0.0]},
+        "debris": [{"type": "cylinder", "center": [0.0, 0.0, length + radius],
+                    "axis": [1.0, 0.0, 0.0], "x_axis": [0.0, 0.0, -1.0], "radius": radius,
+                    "height": 0.6, "material": "aluminium", "motion": "free", "mass": 2000.0,
+                    "angular_velocity": [3.0, 0.0, 0.0]}],
+        "tether": {"enabled": True, "length": length, "segments": 12, "attach": "center"},
+        "chaser": {"body": 0, "tether_point": [radius, 0.0, 0.0]},
+        "contact": {"friction": "none", "self_contact": False},
+        "output": {"interval": 0.01}})
+    model = assemble(s)
+    r = runner.run_model(model, tmp_path)
+    tether = np.arange(13, r.node_position.shape[1])  # after the 9 nodes and 4 corner masses
+    rho = radius + model.system.node_radius[tether[0]]
+    axis = r.body_position[:, 0, 1:]  # the drum's axis in the Y-Z plane
+    point = np.array([rotation_matrix(q)[1:, 0] for q in r.body_orientation[:, 0]])
+    far = r.node_position[:, 4, 1:] - axis  # the net's centre node from the axis
+    dist = np.linalg.norm(far, axis=1)
+    spin = np.unwrap(np.arctan2(point[:, 1], point[:, 0]))  # the tether's point on the drum
+    leaves = np.unwrap(np.arctan2(far[:, 1], far[:, 0])) + np.arccos(rho / dist)
+    psi = spin - leaves
+    wound = r.time >= 1.2  # three nodes and more on the drum
+    on = np.linalg.norm(r.node_position[:, tether, 1:] - axis[:, None], axis=2) < rho + 0.005
+    assert on[wound].sum(axis=1).min() >= 3
+    assert np.degrees(psi[-1]) > 250.0 and dist[0] == pytest.approx(3.5) and dist[-1] < 1.0
+    free = np.sqrt(dist ** 2 - rho ** 2)
+    assert np.max(np.abs(free - (length - rho * psi))[wound]) < 0.07
+    inside = np.linalg.norm(r.node_position[:, tether, 1:] - axis[:, None], axis=2)
+    assert inside.min() > radius
+    assert r.summary["momentum_drift"] < 1e-10
+    h, _ = system_angular_momentum(r, model)
+    assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-10 * np.linalg.norm(h[0])
+    assert r.summary["energy_balance_error"] < 1e-6
+
+
 def test_a_rigid_chasers_thrust_pushes_and_turns_it(tmp_path):
     """1 N along the body's x axis at its point (0, 0.5, 0), from 0.5 s, while the 20 m
     tether is slack: the torque ``r x F = (0, 0, -0.5)`` N m spins the cube about z at
