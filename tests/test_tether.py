@@ -314,13 +314,17 @@ def test_figures_name_the_tether_and_the_chaser():
 # deployment, 6.5 m above the net, its tether held 0.3 m off its axis on its lower face
 CUBE = {"type": "box", "center": [0.0, 0.0, 6.5], "size": [1.0, 1.0, 1.0], "motion": "free",
         "mass": 50.0, "material": "aluminium"}
+# the same as a drum of 1 m (a cylinder: the capture system's kernels without the other
+# shapes', which the suite compiles for every method anyway)
+DRUM = {"type": "cylinder", "center": [0.0, 0.0, 6.5], "axis": [0.0, 0.0, 1.0], "radius": 0.5,
+        "height": 1.0, "motion": "free", "mass": 50.0, "material": "aluminium"}
 
 
 def _rigid_chaser(tether: dict | None = None, chaser: dict | None = None, body: dict | None = None,
-                  **extra):
+                  shape: dict = CUBE, **extra):
     return _tethered({"length": 8.0, "segments": 4, "attach": "bridle", **(tether or {})},
                      {"body": 0, "tether_point": [0.3, 0.0, -0.5], **(chaser or {})},
-                     debris=[{**CUBE, **(body or {})}], output={"interval": 0.01}, **extra)
+                     debris=[{**shape, **(body or {})}], output={"interval": 0.01}, **extra)
 
 
 def test_a_rigid_chasers_numbering_and_masses():
@@ -403,18 +407,19 @@ def test_a_rigid_chasers_input_is_checked():
 @pytest.mark.parametrize("method", ["dopri5", "dopri5-rkc", "semi-implicit"])
 def test_a_rigid_chaser_keeps_the_momenta_and_is_turned_by_its_tether(
         tmp_path, method, system_angular_momentum):
-    """The rigid chaser on the tethered deployment, the winch reeling in from 1 s: the tether
-    snaps taut and pulls at the body's point 0.3 m off its centre, so the cube turns (its spin
-    goes from 0 to 0.094 rad/s) as well as being pulled towards the net. Every force is
-    internal: the momentum of the nodes and the body stays to 1e-13 of ``sum m |v|``, and their
-    angular momentum about the system's centre of mass, the body's own ``R I omega`` included,
-    to 1e-9 of ``sum m |r x v|`` (measured: 1.8e-12 dopri5, 7.7e-13 dopri5-rkc, 4.9e-14
-    semi-implicit); the energy balance, with the cube's kinetic energy, closes to 1e-4
+    """The rigid chaser, a drum, on the tethered deployment, the winch reeling in from 1 s:
+    the tether snaps taut and pulls at the body's point 0.3 m off its axis, so the drum turns
+    (its spin goes from 0 to 0.106 rad/s) as well as being pulled towards the net. Every force
+    is internal: the momentum of the nodes and the body stays to 1e-13 of ``sum m |v|``, and
+    their angular momentum about the system's centre of mass, the body's own ``R I omega``
+    included, to 1e-9 of ``sum m |r x v|`` (measured: 1.8e-12 dopri5, 7.8e-13 dopri5-rkc, 6.5e-14
+    semi-implicit); the energy balance, with the drum's kinetic energy, closes to 1e-4
     (semi-implicit, 1e-2)."""
-    s = _rigid_chaser({"winch_rate": 0.5, "winch_delay": 1.0}, integrator={"method": method})
+    s = _rigid_chaser({"winch_rate": 0.5, "winch_delay": 1.0}, shape=DRUM,
+                      integrator={"method": method})
     model = assemble(s)
     r = runner.run_model(model, tmp_path)
-    assert r.line_state[:, 0, 2].max() > 4.0  # taut
+    assert r.line_state[:, 0, 2].max() > 1.0  # taut (the sampled peak: 3 to 190 N by method)
     assert np.linalg.norm(r.body_angular_velocity[-1, 0]) > 0.05
     assert r.summary["momentum_drift"] < 1e-13
     h, cs = system_angular_momentum(r, model)
