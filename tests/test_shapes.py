@@ -91,11 +91,9 @@ def test_closest_point_on_a_triangle_against_brute_force():
 
 
 def _brute(tri, p):
-    best = math.inf
-    for t in range(len(tri)):
-        q = np.array(g.closest_on_triangle(*p, tri, t)[:3])
-        best = min(best, float(np.linalg.norm(p - q)))
-    return best
+    """The distance from ``p`` to the nearest of all the triangles ``tri``."""
+    q = np.array([g.closest_on_triangle(*p, tri, t)[:3] for t in range(len(tri))])
+    return float(np.min(np.linalg.norm(q - p, axis=1)))
 
 
 def test_hierarchy_finds_the_nearest_triangle(tmp_path):
@@ -456,14 +454,15 @@ def test_tumbling_mesh_satellite_keeps_the_laws(tmp_path):
 
 def test_interior_points_and_winding_number(tmp_path):
     """The capture index's points fill each solid: all of a box's 12^3 grid cells, of a
-    sphere's and of its 20 480-triangle mesh the same ones (the winding number: 1 inside, 0
-    outside), about pi/6 of the cube; and a hull round the whole satellite holds all of it."""
+    sphere's and of its 1 280-triangle mesh the same ones (the winding number: 1 inside, 0
+    outside; the mesh is within 0.5 % of the sphere, the cells' centres 1 % off it or more),
+    about pi/6 of the cube; and a hull round the whole satellite holds all of it."""
     from tethernet.campaign.metrics import body_points, enclosure
 
     box = DebrisConfig(type="box", size=[2.0, 1.0, 0.5])
     assert len(shapes.interior_points(box)) == 12 ** 3
     sphere = DebrisConfig(type="sphere", radius=1.0)
-    path = _mesh_file(tmp_path, trimesh.creation.icosphere(subdivisions=5, radius=1.0))
+    path = _mesh_file(tmp_path, trimesh.creation.icosphere(subdivisions=3, radius=1.0))
     mesh = DebrisConfig(type="mesh", mesh=path)
     a, b = shapes.interior_points(sphere), shapes.interior_points(mesh)
     assert len(a) == len(b) and abs(len(a) / 12 ** 3 - math.pi / 6) < 0.02
