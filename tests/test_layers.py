@@ -176,3 +176,23 @@ def test_a_run_without_figures_loads_no_plotting_even_into_a_used_folder(tmp_pat
     assert not loaded(modules, ("matplotlib", "tethernet.plots", "tethernet.views.movie",
                                 "tethernet.views.viewer", "tethernet.views.export"))
     assert not (out / "snapshots.png").exists()
+
+
+def test_a_first_run_says_it_compiles_before_the_simulators_imports(tmp_path):
+    """``tethernet run`` prints that it compiles before it imports numba, scipy or h5py
+    (about a second), so that a cold start says so at once (0.4 s here, 1.4 s before): the
+    message is printed by ``cli._compile_reporter``, which here, with an empty cache, records
+    what is loaded and stops the command."""
+    modules = modules_after(
+        "import os, sys\n"
+        f"os.environ['TETHERNET_CACHE_DIR'] = {str(tmp_path / 'cache')!r}\n"
+        "from tethernet import cli\n"
+        "reporter = cli._compile_reporter\n"
+        "def stop(*args):\n"
+        "    reporter(*args)\n"
+        "    import json, tethernet\n"
+        "    print(json.dumps([tethernet.__file__, sorted(sys.modules)]))\n"
+        "    sys.exit(0)\n"
+        "cli._compile_reporter = stop\n"
+        f"cli.main(['run', 'deployment', '--no-figures', '--out', {str(tmp_path / 'r')!r}])")
+    assert not loaded(modules, ("numba", "scipy", "h5py", "matplotlib", "tethernet.runner"))

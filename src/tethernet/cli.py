@@ -103,18 +103,20 @@ def _compile_reporter(variant: str, quiet: bool):
 
 
 def cmd_run(args) -> int:
-    from .results import NoSpaceError
-    from .rundir import ANIMATION
-    from .runner import IntegrationError, RunInterrupted, run
-
     overrides = dict(parse_override(item) for item in args.set)
     scenario = load_scenario(args.scenario, overrides)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     from .drivers.compile_plan import variant_name
 
+    # before the simulator's own imports (numba, scipy, h5py: about a second), so that a
+    # first run says at once that it compiles
     compiling = _compile_reporter(
         variant_name(scenario.integrator.method, extended=scenario.is_extended(),
                      shaped=scenario.has_shapes()), args.quiet)
+    from .results import NoSpaceError
+    from .rundir import ANIMATION
+    from .runner import IntegrationError, RunInterrupted, run
+
     update, close = _progress_bar(scenario.duration, sys.stderr.isatty() and not args.quiet)
     try:
         try:
