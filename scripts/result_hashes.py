@@ -40,6 +40,8 @@ CASES: dict[str, tuple[str, dict]] = {
     "capture-tow-rigid": ("capture-tow-rigid", {"duration": 20.0}),
     "capture-envisat": ("capture-envisat", {"duration": 2.2}),
     "capture-closing": ("capture-closing", {"duration": 5.0}),
+    "capture-closing-pulleys": ("capture-closing", {"duration": 5.0,
+                                                    "closing.pulley_friction": 0.2}),
 }
 # summary entries that are timings, not results
 TIMINGS = ("wall_time_s", "compile_time_s")

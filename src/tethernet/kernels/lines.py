@@ -167,6 +167,20 @@ def _pull(pos, vel, system, t, y, v, fx, fy, fz, force, body_force, body_torque)
     return -(fx * ux + fy * uy + fz * uz)
 
 
+@kernel(inline="always")
+def _pull_ends(pos, vel, system, t, y, i, j, f, dx, dy, dz, force, body_force, body_torque,
+               holding):
+    """Pull the ends of a segment ``i -> j`` (``x_j - x_i = (dx, dy, dz)``) towards each other
+    by ``f`` times it (``f = T / d``): ``+f (x_j - x_i)`` on ``i``, the opposite on ``j``
+    (:func:`_pull`). Returns ``holding`` plus the power of the forces that hold fixed or
+    prescribed body points against them."""
+    holding += _pull(pos, vel, system, t, y, i, f * dx, f * dy, f * dz, force, body_force,
+                     body_torque)
+    holding += _pull(pos, vel, system, t, y, j, -(f * dx), -(f * dy), -(f * dz), force,
+                     body_force, body_torque)
+    return holding
+
+
 @kernel
 def line_length(pos, vel, system, t, y, line):
     """The length ``s`` (m) of line ``line`` at ``t``, the nodes at ``pos`` (``y`` the state,
@@ -230,10 +244,12 @@ def pulley_line_forces(t, pos, vel, y, dydt, system, line, natural_rate, force, 
     tau = system.line_slip_time[line]
     for seg in range(segments):
         dydt[b + seg] = _winch_share(system, line, seg, natural_rate)
+    after = _stretched(pos, vel, system, t, y, line, 0, y[b])
     for p in range(1, segments):
-        _, _, ax, ay, az, da, _, ka, ta = _stretched(pos, vel, system, t, y, line, p - 1,
-                                                     y[b + p - 1])
-        _, _, bx, by, bz, db, _, kb, tb = _stretched(pos, vel, system, t, y, line, p, y[b + p])
+        before = after  # segment p - 1, into the pulley
+        after = _stretched(pos, vel, system, t, y, line, p, y[b + p])
+        _, _, ax, ay, az, da, _, ka, ta = before
+        _, _, bx, by, bz, db, _, kb, tb = after
         phi = 0.0
         if da > 0.0 and db > 0.0:
             phi = math.acos(min(1.0, max(-1.0, (ax * bx + ay * by + az * bz) / (da * db))))
@@ -263,11 +279,8 @@ def pulley_line_forces(t, pos, vel, y, dydt, system, line, natural_rate, force, 
             h = tension + 0.5 * elastic * (d - natural) / natural
         tensions[at + seg] = tension
         if tension > 0.0:
-            f = tension / d
-            winch += _pull(pos, vel, system, t, y, i, f * dx, f * dy, f * dz, force,
-                           body_force, body_torque)
-            winch += _pull(pos, vel, system, t, y, j, -(f * dx), -(f * dy), -(f * dz), force,
-                           body_force, body_torque)
+            winch = _pull_ends(pos, vel, system, t, y, i, j, tension / d, dx, dy, dz, force,
+                               body_force, body_torque, winch)
         share = _winch_share(system, line, seg, natural_rate)
         dissipated += (tension - elastic) * (rate - natural_rate_seg)
         dissipated += h * (natural_rate_seg - share)
@@ -320,11 +333,8 @@ def line_forces(t, pos, vel, y, dydt, system, events, force, body_force, body_to
                 for seg in range(segments):
                     i, j, dx, dy, dz, d, _ = _segment(pos, vel, system, t, y, line, seg)
                     if d > 0.0:
-                        f = tension / d
-                        winch += _pull(pos, vel, system, t, y, i, f * dx, f * dy, f * dz,
-                                       force, body_force, body_torque)
-                        winch += _pull(pos, vel, system, t, y, j, -(f * dx), -(f * dy),
-                                       -(f * dz), force, body_force, body_torque)
+                        winch = _pull_ends(pos, vel, system, t, y, i, j, tension / d, dx, dy,
+                                           dz, force, body_force, body_torque, winch)
             dissipated += (tension - elastic) * (rate - natural_rate)
             winch -= (tension + 0.5 * elastic * (length - natural) / natural) * natural_rate
             stretch = length - natural
