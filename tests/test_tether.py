@@ -471,13 +471,12 @@ def test_a_tether_winds_onto_a_spinning_drum_as_a_line_on_a_cylinder(
     leaves = np.unwrap(np.arctan2(far[:, 1], far[:, 0])) + np.arccos(rho / dist)
     psi = spin - leaves
     wound = r.time >= 1.2  # three nodes and more on the drum
-    on = np.linalg.norm(r.node_position[:, tether, 1:] - axis[:, None], axis=2) < rho + 0.005
-    assert on[wound].sum(axis=1).min() >= 3
+    off_axis = np.linalg.norm(r.node_position[:, tether, 1:] - axis[:, None], axis=2)
+    assert (off_axis < rho + 0.005)[wound].sum(axis=1).min() >= 3
     assert np.degrees(psi[-1]) > 250.0 and dist[0] == pytest.approx(3.5) and dist[-1] < 1.0
     free = np.sqrt(dist ** 2 - rho ** 2)
     assert np.max(np.abs(free - (length - rho * psi))[wound]) < 0.07
-    inside = np.linalg.norm(r.node_position[:, tether, 1:] - axis[:, None], axis=2)
-    assert inside.min() > radius
+    assert off_axis.min() > radius
     assert r.summary["momentum_drift"] < 1e-10
     h, _ = system_angular_momentum(r, model)
     assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-10 * np.linalg.norm(h[0])
