@@ -5,6 +5,7 @@ impulse, the work-energy balance) and the towing of a captured free body."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -477,6 +478,158 @@ def test_a_tether_winds_onto_a_spinning_drum_as_a_line_on_a_cylinder(
     free = np.sqrt(dist ** 2 - rho ** 2)
     assert np.max(np.abs(free - (length - rho * psi))[wound]) < 0.07
     assert off_axis.min() > radius
+    assert r.summary["momentum_drift"] < 1e-10
+    h, _ = system_angular_momentum(r, model)
+    assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-10 * np.linalg.norm(h[0])
+    assert r.summary["energy_balance_error"] < 1e-6
+
+
+def _wound(center=(6.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), duration=0.01, tether=None,
+           chaser=None, drum=None, net_mesh=0.1, spin=3.0):
+    """A 2000 kg drum (radius 1 m, height 0.6 m, axis Z, ``I_zz`` = 30 kg m^2) spinning at
+    ``spin`` about +Z, its 4.5 m tether in 18 segments (0.25 m) with 12 wound on it from the
+    tether point (1, 0, 0), to a 3 x 3 net flat at ``center``."""
+    mesh = {"nodes_per_side": 3, "mesh_length": net_mesh,
+            "corner_thread_length": net_mesh * math.sqrt(2.0)}
+    body = {"type": "cylinder", "center": [0.0, 0.0, 0.0], "axis": [0.0, 0.0, 1.0],
+            "radius": 1.0, "height": 0.6, "material": "aluminium", "motion": "free",
+            "mass": 2000.0, "inertia": [[1000.0, 0.0, 0.0], [0.0, 1000.0, 0.0],
+                                        [0.0, 0.0, 30.0]],
+            "angular_velocity": [0.0, 0.0, spin], **(drum or {})}
+    return load_scenario({
+        "name": "yo-yo", "duration": duration, "net": mesh,
+        "initial": {"fold": 1.0, "center": list(center), "velocity": list(velocity),
+                    "spin_rate": spin},
+        "debris": [body],
+        "tether": {"enabled": True, "length": 4.5, "segments": 18, "attach": "center",
+                   "wound_segments": 12, **(tether or {})},
+        "chaser": {"body": 0, "tether_point": [1.0, 0.0, 0.0], **(chaser or {})},
+        "contact": {"friction": "none", "self_contact": False},
+        "output": {"interval": 0.01}})
+
+
+def _positions(model):
+    n = model.node_count
+    return model.y0[:3 * n].reshape(n, 3), model.y0[3 * n:6 * n].reshape(n, 3)
+
+
+def _yo_yo(duration=0.01, spin=3.0):
+    """:func:`_wound` with the net's centre 1.5 m from the last wound node along the tangent
+    the tether leaves the drum on, everything turning rigidly with the drum."""
+    probe = assemble(_wound(), allow_initial_contact=True)
+    last = _positions(probe)[0][24]
+    phi = math.atan2(last[1], last[0])
+    center = last + 1.5 * np.array([math.sin(phi), -math.cos(phi), 0.0])
+    return _wound(center, np.cross([0.0, 0.0, spin], center), duration=duration, spin=spin)
+
+
+def test_a_wound_tether_lies_on_its_drum_unstretched():
+    """12 of the 18 segments wound from the tether point (1, 0, 0): the wound nodes 14-25 on a
+    helix of the drum's radius plus their sphere's (the first node's, which takes the winch
+    segment's mass, the larger), their angle falling from the tether point (the negative sense
+    about the axis, so that the drum's positive spin unwinds it), rising by the pitch 2.5 r per
+    turn; every wound chord, the winch line's included, is the segment's natural length to
+    1e-12 m; the nodes move with the drum (``w x r``); the free nodes run straight from the last
+    wound one to the net's centre node, their velocities interpolated between the two."""
+    model = assemble(_yo_yo())
+    pos, vel = _positions(model)
+    r = model.system.node_radius
+    wound = np.arange(13, 25)
+    off = np.hypot(pos[wound, 0], pos[wound, 1])
+    assert np.allclose(off, 1.0 + r[wound] + 1e-9, rtol=0.0, atol=1e-12)
+    assert r[13] > r[14] == pytest.approx(r[24], rel=1e-15)
+    turn = -np.unwrap(np.arctan2(pos[wound, 1], pos[wound, 0]))
+    assert np.all(np.diff(turn) > 0.0) and turn[-1] / (2.0 * math.pi) == pytest.approx(
+        3.0 / (2.0 * math.pi), rel=0.02)  # 3 m on about a 1 m radius
+    assert np.allclose(pos[wound, 2], 2.5 * r[13:25].max() * turn / (2.0 * math.pi), atol=1e-12)
+    chain = np.vstack([[1.0, 0.0, 0.0], pos[wound]])
+    assert np.allclose(np.linalg.norm(np.diff(chain, axis=0), axis=1), 0.25, rtol=0.0,
+                       atol=1e-12)
+    assert np.allclose(vel[wound], np.cross([0.0, 0.0, 3.0], pos[wound]), atol=1e-14)
+    free = np.vstack([pos[24], pos[25:30], pos[4]])
+    step = np.diff(free, axis=0)
+    assert np.allclose(step, step[0], atol=1e-12)
+    f = np.arange(1, 6)[:, None] / 6.0
+    assert np.allclose(vel[25:30], (1.0 - f) * vel[24] + f * vel[4], atol=1e-14)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"chaser": {"body": None, "tether_point": [0.0, 0.0, 0.0]}, "debris": []},
+     "tether.wound_segments = 12 is not allowed: a tether starts wound only on a rigid chaser"),
+    ({"drum": {"type": "sphere"}}, "only on a rigid chaser that is a cylinder"),
+    ({"tether": {"wound_segments": 18}}, "expected 0 to 17"),
+    ({"tether": {"wound_segments": -1}}, "tether.wound_segments"),
+    ({"chaser": {"tether_point": [0.9, 0.0, 0.0]}}, "expected a point on debris[0]'s curved "
+                                                      "surface, at 1.0 m from its axis"),
+    ({"chaser": {"tether_point": [1.0, 0.0, 0.4]}}, "within 0.3 m of its middle"),
+    ({"tether": {"segments": 4, "wound_segments": 2}}, "expected segments no longer than the "
+                                                       "drum's radius"),
+    ({"tether": {"length": 20.0, "segments": 80, "wound_segments": 79},
+      "chaser": {"tether_point": [1.0, 0.0, 0.25]}}, "past the drum's end at 0.3 m"),
+])
+def test_a_wound_tether_is_refused_where_it_cannot_lie(change, message):
+    """Wound segments need a rigid chaser that is a cylinder, at least one free segment, the
+    tether point on the drum's curved surface, segments no longer than its radius, and turns
+    that fit its height: each refused, naming the field, before any work starts."""
+    change = dict(change)
+    kwargs = {k: change.pop(k) for k in ("tether", "chaser", "drum") if k in change}
+    with pytest.raises(ScenarioError, match=re.escape(message)):
+        s = _wound(**kwargs)
+        if "debris" in change:
+            data = s.to_dict()
+            data.update(change)
+            s = load_scenario(data)
+        assemble(s)
+
+
+@pytest.mark.slow
+def test_a_spinning_drum_unwinds_its_tether_and_despins_as_a_yo_yo(
+        tmp_path, system_angular_momentum):
+    """The yo-yo de-spin. The drum of :func:`_wound` spins at 3 rad/s with 3 m of its tether
+    wound on it and the rest straight along the tangent, where the net's 2 kg hang 1.5 m
+    from the tangent point, everything turning rigidly with the drum, no friction: the net
+    flies out, the tether unwinds as an inextensible line off a cylinder (the free length
+    ``sqrt(D^2 - rho^2)`` is ``l_0 + rho u``, ``u`` the angle the tangent point has moved back
+    on the drum, to 0.07 m, as the winding's, the 0.25 m chords on the curve), and the drum gives its spin to the
+    net: a point mass ``m`` on a massless line stops the drum (``I_zz``) when the free length
+    reaches ``sqrt((I_zz + m rho^2) / m + l_0^2)`` (angular momentum and energy kept; Kaplan,
+    *Modern Spacecraft Dynamics and Control*, the yo-yo de-spinner). The net is not a point:
+    the free lengths of its centre node and of its centre of mass at the instant the drum
+    stops lie on either side of that length, each within 6 % of it. No node enters the drum,
+    the momentum and angular momentum are kept to rounding and the energy balance to 1e-6."""
+    model = assemble(_yo_yo(duration=1.6))
+    r = runner.run_model(model, tmp_path)
+    rho = 1.0 + model.system.node_radius[14] + 1e-9
+    m = model.net.node_mass[:13].sum()
+    axis = r.body_position[:, 0, :2]
+    spin = r.body_angular_velocity[:, 0, 2]
+    turned = np.concatenate([[0.0], np.cumsum(0.5 * (spin[1:] + spin[:-1]) * np.diff(r.time))])
+
+    def free_length(points):
+        d = np.linalg.norm(points - axis, axis=1)
+        return np.sqrt(d ** 2 - rho ** 2), d
+
+    free, dist = free_length(r.node_position[:, 4, :2])
+    far = r.node_position[:, 4, :2] - axis
+    leaves = np.unwrap(np.arctan2(far[:, 1], far[:, 0])) + np.arccos(rho / dist) - turned
+    unwound = leaves - leaves[0]
+    stop = np.flatnonzero(spin <= 0.0)[0]  # the first sample after the drum stops
+    before = slice(0, stop)
+    assert free[0] == pytest.approx(1.5, abs=1e-9) and np.degrees(unwound[stop]) > 120.0
+    assert np.max(np.abs(free - (1.5 + rho * unwound))[before]) < 0.07
+    mass_centre = np.einsum("i,kij->kj", model.net.node_mass[:13],
+                            r.node_position[:, :13, :2]) / m
+    at = spin[stop - 1] / (spin[stop - 1] - spin[stop])  # where between the samples it stops
+
+    def at_stop(x):
+        return x[stop - 1] + at * (x[stop] - x[stop - 1])
+
+    yo_yo = math.sqrt((30.0 + m * rho ** 2) / m + 1.5 ** 2)
+    low, high = at_stop(free), at_stop(free_length(mass_centre)[0])
+    assert low < yo_yo < high
+    assert abs(low / yo_yo - 1.0) < 0.06 and abs(high / yo_yo - 1.0) < 0.06
+    off_axis = np.linalg.norm(r.node_position[:, 13:, :2] - axis[:, None], axis=2)
+    assert off_axis.min() > 1.0
     assert r.summary["momentum_drift"] < 1e-10
     h, _ = system_angular_momentum(r, model)
     assert np.max(np.linalg.norm(h - h[0], axis=1)) < 1e-10 * np.linalg.norm(h[0])

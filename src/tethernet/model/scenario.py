@@ -285,7 +285,9 @@ class TetherConfig:
     0 holds) from ``winch_delay`` s after the ``winch_trigger`` (``"time"``: t = 0, or the
     instant of the event ``"first_contact"``, ``"closure"`` or ``"closing_locked"``) until it is
     ``winch_lock_length`` m (unset: a tenth of a segment reeling in, twice a segment paying
-    out); ``winch_actuator`` makes it a first-order actuator (:class:`WinchActuator`)."""
+    out); ``winch_actuator`` makes it a first-order actuator (:class:`WinchActuator`).
+    ``wound_segments`` of its segments, from the chaser's end, start wound on a rigid chaser
+    that is a cylinder (``model/tether.py: wound_layout``)."""
 
     enabled: bool = False
     length: float = field(default=20.0, metadata=POSITIVE)  # m
@@ -299,6 +301,7 @@ class TetherConfig:
     winch_delay: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
     winch_lock_length: float | None = field(default=None, metadata=POSITIVE)  # m
     winch_actuator: WinchActuator = field(default_factory=WinchActuator)
+    wound_segments: int = field(default=0, metadata=_check(lambda v: v >= 0, "an integer >= 0"))
 
     def lock_length(self) -> float:
         """The winch line's natural length where it locks (m)."""
@@ -804,6 +807,8 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials, debris) -> None:
             raise ScenarioError(f"chaser.tether_point = {c.tether_point!r} is not allowed "
                                 "without chaser.body: a point-mass chaser holds its tether at "
                                 "its node (expected [0, 0, 0], or set chaser.body)")
+    if t.wound_segments:
+        _check_wound(t, c, debris)
     for k, f in enumerate(c.thrust):
         _vector(f"chaser.thrust[{k}].force", f.force)
         _vector(f"chaser.thrust[{k}].rate", f.rate)
@@ -856,6 +861,36 @@ def _check_chaser_body(c: ChaserConfig, debris) -> None:
         raise ScenarioError(f"chaser.thrust is not allowed with chaser.body = {k}: debris[{k}] "
                             f"is {debris[k].motion!r} (expected motion = 'free', or no "
                             "thrust)")
+
+
+def _check_wound(t: TetherConfig, c: ChaserConfig, debris) -> None:
+    """A wound tether (``tether.wound_segments``): on a rigid chaser that is a cylinder, its
+    tether point on the drum's curved surface, at least one segment left free to reach the net,
+    and segments no longer than the drum's radius (a chord of at most 60 deg). Whether the
+    wound turns fit the drum's height is checked where the layout is made (``model/tether.py:
+    wound_layout``), once the tether nodes' radii are known."""
+    n = t.wound_segments
+    if c.body is None or debris[c.body].type != "cylinder":
+        raise ScenarioError(f"tether.wound_segments = {n} is not allowed: a tether starts wound "
+                            "only on a rigid chaser that is a cylinder (expected chaser.body "
+                            "naming a [[debris]] entry of type 'cylinder', or wound_segments = 0)")
+    if n >= t.segments:
+        raise ScenarioError(f"tether.wound_segments = {n} is not allowed: expected 0 to "
+                            f"{t.segments - 1} (tether.segments - 1), so that at least one "
+                            "segment runs free to the net")
+    d = debris[c.body]
+    rim = math.hypot(c.tether_point[0], c.tether_point[1])
+    if abs(rim - d.radius) > 1e-6 * d.radius or abs(c.tether_point[2]) > d.height / 2.0:
+        raise ScenarioError(f"chaser.tether_point = {c.tether_point!r} is not allowed with "
+                            f"tether.wound_segments = {n}: expected a point on debris"
+                            f"[{c.body}]'s curved surface, at {d.radius!r} m from its axis "
+                            f"(body frame z) and within {d.height / 2.0!r} m of its middle")
+    segment = t.length / t.segments
+    if segment > d.radius:
+        raise ScenarioError(f"tether.wound_segments = {n} is not allowed with segments of "
+                            f"{segment:.4g} m (tether.length / tether.segments) on a drum of "
+                            f"radius {d.radius!r} m: expected segments no longer than the "
+                            "drum's radius")
 
 
 def _check_orbit(o: OrbitConfig) -> None:

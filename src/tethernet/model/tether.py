@@ -14,6 +14,10 @@ threads from the chaser's end, then the bridle's four, follow the net's threads.
 chaser (``chaser.body``) is a body of the debris list, not a node: its winch line starts at
 the body's ``chaser.tether_point``, the chaser's node is not there, and the first tether node
 takes the whole winch segment's mass (the body's mass is its own).
+
+A tether on a rigid chaser that is a cylinder may start wound on it (``wound_segments``,
+:func:`wound_layout`): its first nodes then lie on a helix round the drum, and the rest run
+straight from the last of them to the net.
 """
 
 from __future__ import annotations
@@ -22,11 +26,12 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.optimize import brentq
 
 from .materials import Material
 from .net import Net, central_node
 from .rigid import angular_velocity_of, orientation_of, rotation_matrix
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 
 
 # the winch line's first vertex on a rigid chaser: its body point 0 (kernels/lines.py)
@@ -112,34 +117,90 @@ def tether_state(tether: Tether, s: Scenario, pos: np.ndarray,
     """The initial state of the net's nodes (``pos``, ``vel``) with the tether's appended: the
     chaser at ``chaser.position`` (default: ``tether.length / 2`` above the attachment, along
     +Z) moving at ``chaser.velocity``; the bridle's apex ``bridle_length / 2`` above the corner
-    masses' centre; the tether nodes evenly spaced on the straight line between the chaser and
-    the tether's far end (slack where that is shorter than the tether), at rest but for the
-    chaser's velocity interpolated along them."""
+    masses' centre; the wound tether nodes on the drum (:func:`wound_layout`), moving with it;
+    the others evenly spaced on the straight line from the chaser (or the last wound node) to
+    the tether's far end (slack where that is shorter than the tether), their velocities
+    interpolated between the chaser's (the last wound node's) and the far end's (the
+    attachment node's own; the bridle's apex is at rest)."""
     t, c = s.tether, s.chaser
     anchor = pos[tether.attach].mean(axis=0)
-    far = anchor + (0.0, 0.0, t.bridle_length / 2.0) if t.attach == "bridle" else anchor
+    bridle = t.attach == "bridle"
+    far = anchor + (0.0, 0.0, t.bridle_length / 2.0) if bridle else anchor
+    v_far = np.zeros(3) if bridle else vel[tether.attach[0]]
     if c.body is not None:
-        chaser, v_chaser = chaser_body_point(s)
+        chaser, v_chaser = body_point(s, np.asarray(c.tether_point, float))
     else:
         chaser = (np.asarray(c.position, float) if c.position is not None
                   else anchor + (0.0, 0.0, t.length / 2.0))
         v_chaser = np.asarray(c.velocity, float)
-    f = np.arange(1, t.segments)[:, None] / t.segments
-    nodes = chaser + f * (far - chaser)
+    m = t.wound_segments
+    wound, v_wound = wound_layout(tether, s)
+    start, v_start = (wound[-1], v_wound[-1]) if m else (chaser, v_chaser)
+    f = np.arange(1, t.segments - m)[:, None] / (t.segments - m)
+    nodes = start + f * (far - start)
     end = [] if c.body is not None else [chaser[None, :]]
-    rows = [nodes] + ([far[None, :]] if t.attach == "bridle" else []) + end
+    rows = [wound, nodes] + ([far[None, :]] if bridle else []) + end
     v_end = [] if c.body is not None else [v_chaser[None, :]]
-    v_rows = [(1.0 - f) * v_chaser] + ([np.zeros((1, 3))] if t.attach == "bridle" else []) \
-        + v_end
+    v_rows = [v_wound, (1.0 - f) * v_start + f * v_far] + (
+        [v_far[None, :]] if bridle else []) + v_end
     return np.concatenate([pos, *rows]), np.concatenate([vel, *v_rows])
 
 
-def chaser_body_point(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """A rigid chaser's tether point at t = 0: its position and velocity (world frame),
-    ``c + R o`` and ``v + w x R o`` of the body ``debris[chaser.body]``."""
+def body_point(s: Scenario, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid chaser's body points ``point`` (m, body frame, shape (3,) or (k, 3)) at t = 0:
+    their positions and velocities (world frame), ``c + R o`` and ``v + w x R o`` of the body
+    ``debris[chaser.body]``."""
     d = s.debris[s.chaser.body]
-    r = rotation_matrix(orientation_of(d.axis, d.x_axis)) @ np.asarray(s.chaser.tether_point,
-                                                                      float)
+    r = (rotation_matrix(orientation_of(d.axis, d.x_axis)) @ point.T).T
     w = angular_velocity_of(d) if d.motion != "fixed" else np.zeros(3)
     v = np.asarray(d.velocity, float) if d.motion != "fixed" else np.zeros(3)
     return np.asarray(d.center, float) + r, v + np.cross(w, r)
+
+
+def wound_layout(tether: Tether, s: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The first ``m = tether.wound_segments`` tether nodes wound on the rigid chaser's drum
+    (a cylinder of radius ``R`` and height ``H``, its axis the body frame's z), their positions
+    and velocities at t = 0 (world frame; ``(m, 3)`` each, empty for ``m = 0``).
+
+    From the tether point ``o`` (on the curved surface, at angle ``phi_0`` about the axis) the
+    nodes follow a helix in the negative sense about the body's z axis, so that the drum
+    spinning positively about its axis unwinds the tether: node ``k`` at ``(rho_k cos phi_k,
+    rho_k sin phi_k, o_z + p (phi_0 - phi_k) / 2 pi)`` in the body frame, ``rho_k = R + r_k``
+    (its contact sphere touching the drum, plus 1e-9 m so that rounding never starts it in
+    contact), the pitch ``p = 2.5 max r_k`` (successive turns clear of each other), and
+    ``phi_(k-1) - phi_k`` the angle that makes the chord from the node before (``o`` for the
+    first) exactly a segment's natural length ``l / n``, so that every wound segment starts
+    unstretched. Each node moves with the drum, ``v + w x R x_k``. A tangent start places the
+    net on the line from the last wound node along ``(sin phi_m, -cos phi_m, 0)`` (body frame).
+    Turns that leave the drum's height are refused, naming ``tether.wound_segments``."""
+    t = s.tether
+    m = t.wound_segments
+    if not m:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    d = s.debris[s.chaser.body]
+    o = np.asarray(s.chaser.tether_point, float)
+    radius = tether.net.node_radius[tether.winch_nodes[1] + np.arange(m)]
+    rho = d.radius + radius + 1e-9
+    pitch = 2.5 * radius.max()
+    segment = t.length / t.segments
+    angle = np.empty(m + 1)
+    angle[0] = math.atan2(o[1], o[0])
+    inner = math.hypot(o[0], o[1])
+    for k in range(m):  # the chord from the node before is the segment's length
+        r0, r1 = (inner if k == 0 else rho[k - 1]), rho[k]
+        chord = lambda a: (r0 * r0 + r1 * r1 - 2.0 * r0 * r1 * math.cos(a)
+                           + (pitch * a / (2.0 * math.pi)) ** 2 - segment * segment)
+        angle[k + 1] = angle[k] - brentq(chord, 0.0, math.pi, xtol=1e-15, rtol=1e-15)
+    phi = angle[1:]
+    height = o[2] + pitch * (angle[0] - phi) / (2.0 * math.pi)
+    top = height[-1] + radius[-1]
+    if top > d.height / 2.0:
+        raise ScenarioError(
+            f"tether.wound_segments = {m} is not allowed here: the {m} segments wind "
+            f"{(angle[0] - phi[-1]) / (2.0 * math.pi):.3g} turns at a pitch of {pitch:.3g} m "
+            f"from chaser.tether_point's z = {float(o[2])!r} m, up to z = {top:.4g} m (the last node's "
+            f"sphere included), past the drum's end at {d.height / 2.0!r} m (debris"
+            f"[{s.chaser.body}].height / 2): expected fewer wound segments or a tether point "
+            "lower on the drum")
+    points = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), height])
+    return body_point(s, points)
