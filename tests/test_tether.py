@@ -60,6 +60,46 @@ def test_tether_numbering_and_masses(attach):
                                                 rel=1e-13)
 
 
+def test_a_long_winch_line_takes_its_own_length_and_mass():
+    """``winch_length = 5`` on the 8 m tether in 4 segments: the winch line 5 m long (natural
+    length and mass ``5 rho A``, half of it on the chaser), the other three segments 1 m
+    each; the first tether node 5/8 of the way from the chaser to node 15, the next ones 1 m
+    further each, all on the straight line; the total mass unchanged; unset, every segment is
+    ``l / n`` (the test above)."""
+    s = _tethered({"length": 8.0, "segments": 4, "winch_length": 5.0}, {"mass": 500.0})
+    model = assemble(s)
+    sys = model.system
+    pos = _positions(model)[0]
+    assert sys.line_length[0] == 5.0 and np.allclose(sys.thread_rest_length[64:], 1.0)
+    assert sys.node_mass[40] == pytest.approx(3.0 * KEVLAR_2MM, rel=1e-12)
+    assert sys.node_mass[43] == pytest.approx(500.0 + 2.5 * KEVLAR_2MM, rel=1e-12)
+    chaser, end = pos[43], pos[14]
+    f = (np.array([5.0, 6.0, 7.0]) / 8.0)[:, None]
+    assert np.allclose(pos[40:43], chaser + f * (end - chaser), rtol=0.0, atol=1e-12)
+    net = build_net(s.net, s.material_table())
+    assert sys.node_mass.sum() == pytest.approx(net.node_mass.sum() + 500.0 + 8.0 * KEVLAR_2MM,
+                                                rel=1e-13)
+
+
+def test_a_long_winch_line_reels_in_many_segments_keeping_the_momentum(tmp_path):
+    """The tethered deployment on a 12 m tether whose winch line holds 9 m (the three other
+    segments 1 m), the winch reeling in at 3 m/s from 0.5 s: its natural length is ``9 - 3 (t
+    - 0.5)`` to rounding, 6 m reeled in by 2.5 s (six of the other segments' lengths), and
+    the net is drawn to within that of the chaser; all forces internal, the momentum stays
+    to 1e-13 of ``sum m |v|``, and the winch's work closes the energy balance to 1e-4."""
+    s = _tethered({"length": 12.0, "segments": 4, "attach": "bridle", "winch_length": 9.0,
+                   "winch_rate": 3.0, "winch_delay": 0.5}, {"mass": 50.0},
+                  output={"interval": 0.01})
+    r = runner.run_model(assemble(s), tmp_path)
+    t, length, natural = r.time, r.line_state[:, -1, 0], r.line_state[:, -1, 1]
+    reeling = t >= 0.5
+    assert np.max(np.abs(natural[reeling] - (9.0 - 3.0 * (t[reeling] - 0.5)))) < 1e-12
+    assert natural[-1] == pytest.approx(3.0, abs=1e-12) and np.all(natural[~reeling] == 9.0)
+    assert length[-1] < natural[-1] + 0.01  # drawn in with it, taut at most by a centimetre
+    assert r.summary["momentum_drift"] < 1e-13
+    assert r.summary["energy_balance_error"] < 1e-4
+
+
 def test_tether_input_is_checked():
     with pytest.raises(ScenarioError, match="chaser is not allowed without tether.enabled"):
         load_scenario({"name": "x", "chaser": {"mass": 100.0}})
@@ -67,6 +107,21 @@ def test_tether_input_is_checked():
                                             r"winch segment's natural length, 2 m"):
         load_scenario({"name": "x", "tether": {"enabled": True, "length": 20.0,
                                                "winch_rate": 1.0, "winch_lock_length": 3.0}})
+    for winch, segments in ((20.0, 10), (25.0, 10), (5.0, 1)):
+        with pytest.raises(ScenarioError, match=re.escape(
+                f"tether.winch_length = {winch!r} is not allowed with tether.length = 20.0 and "
+                f"tether.segments = {segments}: expected less than tether.length")):
+            load_scenario({"name": "x", "tether": {"enabled": True, "length": 20.0,
+                                                   "segments": segments,
+                                                   "winch_length": winch}})
+    with pytest.raises(ScenarioError, match=r"tether.winch_length = -1.0 is not allowed: expected a number > 0"):
+        load_scenario({"name": "x", "tether": {"enabled": True, "winch_length": -1.0}})
+    with pytest.raises(ScenarioError, match=r"tether.winch_lock_length = 6.0 .*less than the "
+                                            r"winch segment's natural length, 5 m "
+                                            r"\(tether.winch_length\)"):
+        load_scenario({"name": "x", "tether": {"enabled": True, "length": 20.0,
+                                               "winch_length": 5.0, "winch_rate": 1.0,
+                                               "winch_lock_length": 6.0}})
     with pytest.raises(ScenarioError, match=r"winch_trigger = 'closing_locked' .*closing"):
         load_scenario({"name": "x", "tether": {"enabled": True,
                                                "winch_trigger": "closing_locked"}})
@@ -541,20 +596,41 @@ def test_a_wound_tether_lies_on_its_drum_unstretched():
     turn = -np.unwrap(np.arctan2(pos[wound, 1], pos[wound, 0]))
     assert np.all(np.diff(turn) > 0.0) and turn[-1] / (2.0 * math.pi) == pytest.approx(
         3.0 / (2.0 * math.pi), rel=0.02)  # 3 m on about a 1 m radius
-    assert np.allclose(pos[wound, 2], 2.5 * r[13:25].max() * turn / (2.0 * math.pi), atol=1e-12)
+    assert np.allclose(pos[wound, 2], 2.5 * r[13:25].max() * turn / (2.0 * math.pi), rtol=0.0,
+                       atol=1e-12)
     chain = np.vstack([[1.0, 0.0, 0.0], pos[wound]])
     assert np.allclose(np.linalg.norm(np.diff(chain, axis=0), axis=1), 0.25, rtol=0.0,
                        atol=1e-12)
-    assert np.allclose(vel[wound], np.cross([0.0, 0.0, 3.0], pos[wound]), atol=1e-14)
+    assert np.allclose(vel[wound], np.cross([0.0, 0.0, 3.0], pos[wound]), rtol=0.0, atol=1e-14)
     free = np.vstack([pos[24], pos[25:30], pos[4]])
     step = np.diff(free, axis=0)
-    assert np.allclose(step, step[0], atol=1e-12)
+    assert np.allclose(step, step[0], rtol=0.0, atol=1e-12)
     f = np.arange(1, 6)[:, None] / 6.0
-    assert np.allclose(vel[25:30], (1.0 - f) * vel[24] + f * vel[4], atol=1e-14)
+    assert np.allclose(vel[25:30], (1.0 - f) * vel[24] + f * vel[4], rtol=0.0, atol=1e-14)
+
+
+def test_a_wound_tether_with_a_bridle_runs_from_the_drum_to_the_apex():
+    """The same wound segments with a bridle: the wound nodes as with ``attach = "center"``,
+    bit for bit (the bridle's threads come after the tether's); the free tether nodes straight
+    from the last wound one to the bridle's apex, ``bridle_length / 2`` above the corner
+    masses' centre, which starts at rest, their velocities falling linearly to it."""
+    center = assemble(_yo_yo())
+    bridle = assemble(_wound(tether={"attach": "bridle", "bridle_length": 0.4},
+                             center=_yo_yo().initial.center, velocity=_yo_yo().initial.velocity))
+    (pos_c, vel_c), (pos, vel) = _positions(center), _positions(bridle)
+    assert np.array_equal(pos[13:25], pos_c[13:25]) and np.array_equal(vel[13:25],
+                                                                         vel_c[13:25])
+    apex = pos[9:13].mean(axis=0) + (0.0, 0.0, 0.2)
+    assert np.array_equal(pos[30], apex) and not vel[30].any()
+    free = np.vstack([pos[24], pos[25:30], apex])
+    step = np.diff(free, axis=0)
+    assert np.allclose(step, step[0], rtol=0.0, atol=1e-12)
+    f = np.arange(1, 6)[:, None] / 6.0
+    assert np.allclose(vel[25:30], (1.0 - f) * vel[24], rtol=0.0, atol=1e-14)
 
 
 @pytest.mark.parametrize("change, message", [
-    ({"chaser": {"body": None, "tether_point": [0.0, 0.0, 0.0]}, "debris": []},
+    ({"chaser": {"body": None, "tether_point": [0.0, 0.0, 0.0]}},
      "tether.wound_segments = 12 is not allowed: a tether starts wound only on a rigid chaser"),
     ({"drum": {"type": "sphere"}}, "only on a rigid chaser that is a cylinder"),
     ({"tether": {"wound_segments": 18}}, "expected 0 to 17"),
@@ -564,22 +640,20 @@ def test_a_wound_tether_lies_on_its_drum_unstretched():
     ({"chaser": {"tether_point": [1.0, 0.0, 0.4]}}, "within 0.3 m of its middle"),
     ({"tether": {"segments": 4, "wound_segments": 2}}, "expected segments no longer than the "
                                                        "drum's radius"),
-    ({"tether": {"length": 20.0, "segments": 80, "wound_segments": 79},
-      "chaser": {"tether_point": [1.0, 0.0, 0.25]}}, "past the drum's end at 0.3 m"),
+    ({"tether": {"length": 20.0, "segments": 80, "wound_segments": 79, "radius": 0.002},
+      "chaser": {"tether_point": [1.0, 0.0, 0.25]}}, "past the drum's ends at +-0.3 m"),
+    ({"tether": {"wound_segments": 2, "radius": 0.002},
+      "chaser": {"tether_point": [1.0, 0.0, -0.295]}}, "their nodes' spheres from z = -0.3"),
+    ({"tether": {"radius": 0.3}}, "the first wound node's contact sphere"),
 ])
 def test_a_wound_tether_is_refused_where_it_cannot_lie(change, message):
     """Wound segments need a rigid chaser that is a cylinder, at least one free segment, the
-    tether point on the drum's curved surface, segments no longer than its radius, and turns
-    that fit its height: each refused, naming the field, before any work starts."""
-    change = dict(change)
-    kwargs = {k: change.pop(k) for k in ("tether", "chaser", "drum") if k in change}
+    tether point on the drum's curved surface, segments no longer than its radius and longer
+    than the first node's sphere, and turns that fit its height at both ends: each refused,
+    naming the field, when the scenario is loaded or (the last three, which need the nodes'
+    radii) assembled, before the run starts."""
     with pytest.raises(ScenarioError, match=re.escape(message)):
-        s = _wound(**kwargs)
-        if "debris" in change:
-            data = s.to_dict()
-            data.update(change)
-            s = load_scenario(data)
-        assemble(s)
+        assemble(_wound(**change))
 
 
 @pytest.mark.slow

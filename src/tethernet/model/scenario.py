@@ -281,11 +281,13 @@ class TetherConfig:
     chain of ``segments`` segments of ``length`` m in all, of ``material`` and ``radius`` (m),
     held by the net's central node (``attach = "center"``) or by a bridle of four threads of
     ``bridle_length`` m to the corner masses (``"bridle"``). Its first segment is the chaser's
-    winch: its natural length changes at ``-winch_rate`` (m/s; > 0 reels in, < 0 pays out,
-    0 holds) from ``winch_delay`` s after the ``winch_trigger`` (``"time"``: t = 0, or the
-    instant of the event ``"first_contact"``, ``"closure"`` or ``"closing_locked"``) until it is
-    ``winch_lock_length`` m (unset: a tenth of a segment reeling in, twice a segment paying
-    out); ``winch_actuator`` makes it a first-order actuator (:class:`WinchActuator`).
+    winch line, ``winch_length`` m long at the start (unset: ``length / segments``, as every
+    segment; set, the other segments share the rest equally): its natural length changes at
+    ``-winch_rate`` (m/s; > 0 reels in, < 0 pays out, 0 holds) from ``winch_delay`` s after
+    the ``winch_trigger`` (``"time"``: t = 0, or the instant of the event ``"first_contact"``,
+    ``"closure"`` or ``"closing_locked"``) until it is ``winch_lock_length`` m (unset: a tenth
+    of its length at the start reeling in, twice it paying out); ``winch_actuator`` makes it a
+    first-order actuator (:class:`WinchActuator`).
     ``wound_segments`` of its segments, from the chaser's end, start wound on a rigid chaser
     that is a cylinder (``model/tether.py: wound_layout``)."""
 
@@ -296,6 +298,7 @@ class TetherConfig:
     radius: float = field(default=0.002, metadata=POSITIVE)  # m
     attach: Literal["center", "bridle"] = "center"
     bridle_length: float = field(default=3.0, metadata=POSITIVE)  # m
+    winch_length: float | None = field(default=None, metadata=POSITIVE)  # m
     winch_rate: float = 0.0  # m/s
     winch_trigger: Literal["time", "first_contact", "closure", "closing_locked"] = "time"
     winch_delay: float = field(default=0.0, metadata=NON_NEGATIVE)  # s
@@ -303,12 +306,21 @@ class TetherConfig:
     winch_actuator: WinchActuator = field(default_factory=WinchActuator)
     wound_segments: int = field(default=0, metadata=_check(lambda v: v >= 0, "an integer >= 0"))
 
+    def segment_lengths(self) -> tuple[float, float]:
+        """``(w, s)`` (m): the winch line's natural length at the start and every other
+        segment's, ``length / segments`` both unless ``winch_length`` sets ``w`` (then ``s =
+        (length - w) / (segments - 1)``)."""
+        if self.winch_length is None:
+            segment = self.length / self.segments
+            return segment, segment
+        return self.winch_length, (self.length - self.winch_length) / (self.segments - 1)
+
     def lock_length(self) -> float:
         """The winch line's natural length where it locks (m)."""
         if self.winch_lock_length is not None:
             return self.winch_lock_length
-        segment = self.length / self.segments
-        return 0.1 * segment if self.winch_rate >= 0.0 else 2.0 * segment
+        winch = self.segment_lengths()[0]
+        return 0.1 * winch if self.winch_rate >= 0.0 else 2.0 * winch
 
 
 @dataclass(frozen=True)
@@ -782,14 +794,20 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials, debris) -> None:
         if name not in materials:
             raise ScenarioError(f"{where} = {name!r} is not a known material; allowed: "
                                 f"{', '.join(sorted(materials))}")
-    segment = t.length / t.segments
+    if t.winch_length is not None and (t.segments < 2 or t.winch_length >= t.length):
+        raise ScenarioError(f"tether.winch_length = {t.winch_length!r} is not allowed with "
+                            f"tether.length = {t.length!r} and tether.segments = {t.segments}: "
+                            "expected less than tether.length, with tether.segments >= 2 (the "
+                            "other segments share the rest; or leave it unset)")
+    segment = t.segment_lengths()[0]
+    source = ("tether.winch_length" if t.winch_length is not None
+              else "tether.length / tether.segments")
     lock = t.lock_length()
     if (t.winch_rate > 0.0 and lock >= segment) or (t.winch_rate < 0.0 and lock <= segment):
         raise ScenarioError(f"tether.winch_lock_length = {lock!r} is not allowed with "
                             f"tether.winch_rate = {t.winch_rate!r}: expected "
                             f"{'less' if t.winch_rate > 0.0 else 'more'} than the winch "
-                            f"segment's natural length, {segment:.4g} m (tether.length / "
-                            "tether.segments)")
+                            f"segment's natural length, {segment:.4g} m ({source})")
     if t.winch_actuator.control == "tension" and lock >= segment:
         raise ScenarioError(f"tether.winch_lock_length = {lock!r} is not allowed with "
                             "tether.winch_actuator.control = 'tension': expected less than the "
@@ -885,12 +903,12 @@ def _check_wound(t: TetherConfig, c: ChaserConfig, debris) -> None:
                             f"tether.wound_segments = {n}: expected a point on debris"
                             f"[{c.body}]'s curved surface, at {d.radius!r} m from its axis "
                             f"(body frame z) and within {d.height / 2.0!r} m of its middle")
-    segment = t.length / t.segments
-    if segment > d.radius:
+    winch, segment = t.segment_lengths()
+    if max(winch, segment) > d.radius:
         raise ScenarioError(f"tether.wound_segments = {n} is not allowed with segments of "
-                            f"{segment:.4g} m (tether.length / tether.segments) on a drum of "
-                            f"radius {d.radius!r} m: expected segments no longer than the "
-                            "drum's radius")
+                            f"{max(winch, segment):.4g} m (tether.length, tether.segments, "
+                            f"tether.winch_length) on a drum of radius {d.radius!r} m: expected "
+                            "segments no longer than the drum's radius")
 
 
 def _check_orbit(o: OrbitConfig) -> None:

@@ -4,9 +4,11 @@ tether, a chain of masses whose first segment is the chaser's winch line.
 The tether of natural length ``l`` in ``n`` segments runs from the chaser through ``n - 1``
 tether nodes to the net's central node (``attach = "center"``) or to a bridle's apex, which four
 bridle threads join to the corner masses (``attach = "bridle"``). Its segments are threads of
-the tether's material and radius (``E A / (l / n)``, ``rho A l / n`` lumped half to each end),
-but the first: that one is a line (``kernels/lines.py``) from the chaser, its natural length
-``l / n`` reeled in or paid out by the winch on a law, its mass lumped like a thread's.
+the tether's material and radius (``E A / s``, ``rho A s`` lumped half to each end, ``s = l /
+n``), but the first: that one is a line (``kernels/lines.py``) from the chaser, its natural
+length ``w`` (``s``, or ``tether.winch_length``, the others then sharing the rest:
+``TetherConfig.segment_lengths``) reeled in or paid out by the winch on a law, its mass ``rho
+A w`` lumped like a thread's.
 
 Numbering: after the net's own nodes (the paper's, then a chained net's interior ones), the
 tether nodes from the chaser's end, then the bridle's apex, then the chaser; the tether's
@@ -58,7 +60,7 @@ def attach_tether(net: Net, s: Scenario, materials: dict[str, Material]) -> Teth
     t, c = s.tether, s.chaser
     mat = materials[t.material]
     area = math.pi * t.radius ** 2
-    segment = t.length / t.segments
+    winch, segment = t.segment_lengths()
     base = net.node_count
     inner = t.segments - 1
     bridle = t.attach == "bridle"
@@ -82,7 +84,7 @@ def attach_tether(net: Net, s: Scenario, materials: dict[str, Material]) -> Teth
     mass = np.concatenate([net.node_mass, np.zeros(count - base)])
     np.add.at(mass, np.asarray(ti, np.int64), thread_mass / 2.0)
     np.add.at(mass, np.asarray(tj, np.int64), thread_mass / 2.0)
-    winch_mass = mat.density * area * segment
+    winch_mass = mat.density * area * winch
     if rigid:  # the body's mass is its own: the winch segment's all goes to its far end
         mass[chain[1]] += winch_mass
     else:
@@ -108,7 +110,7 @@ def attach_tether(net: Net, s: Scenario, materials: dict[str, Material]) -> Teth
         deployed_position=np.concatenate([net.deployed_position,
                                           np.zeros((count - base, 3))]),
         is_net_node=is_net_node)
-    return Tether(extended, -1 if rigid else int(chaser), attach, chain[:2], float(segment),
+    return Tether(extended, -1 if rigid else int(chaser), attach, chain[:2], float(winch),
                   float(mat.young_modulus * area))
 
 
@@ -118,8 +120,9 @@ def tether_state(tether: Tether, s: Scenario, pos: np.ndarray,
     chaser at ``chaser.position`` (default: ``tether.length / 2`` above the attachment, along
     +Z) moving at ``chaser.velocity``; the bridle's apex ``bridle_length / 2`` above the corner
     masses' centre; the wound tether nodes on the drum (:func:`wound_layout`), moving with it;
-    the others evenly spaced on the straight line from the chaser (or the last wound node) to
-    the tether's far end (slack where that is shorter than the tether), their velocities
+    the others on the straight line from the chaser (or the last wound node) to the tether's
+    far end, spaced in proportion to their segments' natural lengths (slack where that line is
+    shorter than the tether), their velocities
     interpolated between the chaser's (the last wound node's) and the far end's (the
     attachment node's own; the bridle's apex is at rest)."""
     t, c = s.tether, s.chaser
@@ -136,7 +139,11 @@ def tether_state(tether: Tether, s: Scenario, pos: np.ndarray,
     m = t.wound_segments
     wound, v_wound = wound_layout(tether, s)
     start, v_start = (wound[-1], v_wound[-1]) if m else (chaser, v_chaser)
-    f = np.arange(1, t.segments - m)[:, None] / (t.segments - m)
+    if m or t.winch_length is None:  # equal segments from the start
+        f = np.arange(1, t.segments - m)[:, None] / (t.segments - m)
+    else:  # the winch line, then equal segments
+        winch, segment = t.segment_lengths()
+        f = (winch + segment * np.arange(t.segments - 1))[:, None] / t.length
     nodes = start + f * (far - start)
     end = [] if c.body is not None else [chaser[None, :]]
     rows = [wound, nodes] + ([far[None, :]] if bridle else []) + end
@@ -169,10 +176,12 @@ def wound_layout(tether: Tether, s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     (its contact sphere touching the drum, plus 1e-9 m so that rounding never starts it in
     contact), the pitch ``p = 2.5 max r_k`` (successive turns clear of each other), and
     ``phi_(k-1) - phi_k`` the angle that makes the chord from the node before (``o`` for the
-    first) exactly a segment's natural length ``l / n``, so that every wound segment starts
-    unstretched. Each node moves with the drum, ``v + w x R x_k``. A tangent start places the
+    first) exactly its segment's natural length (the winch line's for the first), so that
+    every wound segment starts unstretched. Each node moves with the drum, ``v + w x R x_k``. A tangent start places the
     net on the line from the last wound node along ``(sin phi_m, -cos phi_m, 0)`` (body frame).
-    Turns that leave the drum's height are refused, naming ``tether.wound_segments``."""
+    Refused here, where the nodes' radii are known, naming the fields: a first node whose
+    sphere is a segment long or more (no chord reaches it), and turns whose spheres leave the
+    drum's height at either end."""
     t = s.tether
     m = t.wound_segments
     if not m:
@@ -182,25 +191,33 @@ def wound_layout(tether: Tether, s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     radius = tether.net.node_radius[tether.winch_nodes[1] + np.arange(m)]
     rho = d.radius + radius + 1e-9
     pitch = 2.5 * radius.max()
-    segment = t.length / t.segments
+    winch, segment = t.segment_lengths()
+    if radius[0] + 1e-9 >= winch:
+        raise ScenarioError(
+            f"tether.wound_segments = {m} is not allowed with tether.radius = {t.radius!r} and "
+            f"a winch line of {winch:.4g} m (tether.length / tether.segments, or "
+            f"tether.winch_length): the first wound node's contact sphere ({radius[0]:.4g} m) "
+            "is as large as it, so it cannot reach that node from the tether point on the "
+            "drum's surface (expected a longer winch line or a thinner tether)")
     angle = np.empty(m + 1)
     angle[0] = math.atan2(o[1], o[0])
     inner = math.hypot(o[0], o[1])
     for k in range(m):  # the chord from the node before is the segment's length
         r0, r1 = (inner if k == 0 else rho[k - 1]), rho[k]
+        c = winch if k == 0 else segment
         chord = lambda a: (r0 * r0 + r1 * r1 - 2.0 * r0 * r1 * math.cos(a)
-                           + (pitch * a / (2.0 * math.pi)) ** 2 - segment * segment)
+                           + (pitch * a / (2.0 * math.pi)) ** 2 - c * c)
         angle[k + 1] = angle[k] - brentq(chord, 0.0, math.pi, xtol=1e-15, rtol=1e-15)
     phi = angle[1:]
     height = o[2] + pitch * (angle[0] - phi) / (2.0 * math.pi)
-    top = height[-1] + radius[-1]
-    if top > d.height / 2.0:
+    top, bottom = float(np.max(height + radius)), float(np.min(height - radius))
+    if top > d.height / 2.0 or bottom < -d.height / 2.0:
         raise ScenarioError(
             f"tether.wound_segments = {m} is not allowed here: the {m} segments wind "
             f"{(angle[0] - phi[-1]) / (2.0 * math.pi):.3g} turns at a pitch of {pitch:.3g} m "
-            f"from chaser.tether_point's z = {float(o[2])!r} m, up to z = {top:.4g} m (the last node's "
-            f"sphere included), past the drum's end at {d.height / 2.0!r} m (debris"
-            f"[{s.chaser.body}].height / 2): expected fewer wound segments or a tether point "
-            "lower on the drum")
+            f"from chaser.tether_point's z = {float(o[2])!r} m, their nodes' spheres from z = "
+            f"{bottom:.4g} to {top:.4g} m, past the drum's ends at +-{d.height / 2.0!r} m "
+            f"(debris[{s.chaser.body}].height / 2): expected fewer wound segments or a "
+            "tether point further from the drum's ends")
     points = np.column_stack([rho * np.cos(phi), rho * np.sin(phi), height])
     return body_point(s, points)
