@@ -13,6 +13,7 @@ import numpy as np
 
 from ..kernels import layout
 from ..kernels.lines import TRIGGERS
+from ..model.clearance import overlap_notes
 from ..model.rigid import mass_of
 from ..model.system import Model
 from ..results import EVENT_DTYPE, Results, ResultsWriter, energy_total
@@ -228,8 +229,27 @@ def final_attrs(model: Model, writer: ResultsWriter, st, mem, wall: float, faile
                                               mem.events[layout.EVENT_FIRST_CONTACT])
                                if len(momentum) else None)
     attrs["status"] = "failed" if failed else "complete"
-    notes = winches_not_started(model, mem, attrs["simulated_time_s"])
+    notes = (winches_not_started(model, mem, attrs["simulated_time_s"])
+             + bodies_passing_through(model, writer.file["samples"]))
     attrs["message"] = "; ".join(([message] if message else []) + notes)
     return attrs
+
+
+def bodies_passing_through(model: Model, samples) -> list[str]:
+    """What the summary says of two bodies that pass through each other (contact between
+    bodies is not modelled, ``model/clearance.py``): from the samples' poses where they were
+    recorded, else at the start only (then saying so)."""
+    s = model.scenario
+    times = samples["time"][()]
+    if len(s.debris) < 2 or not len(times):
+        return []
+    moving = any(d.motion != "fixed" for d in s.debris)
+    recorded = "body_position" in samples and "body_orientation" in samples
+    if moving and recorded:
+        return overlap_notes(s, times, samples["body_position"][()],
+                             samples["body_orientation"][()])
+    suffix = (" (tested at t = 0 only: body_position and body_orientation were not recorded)"
+              if moving else "")
+    return [note + suffix for note in overlap_notes(s, times[:1])]
 
 
