@@ -111,3 +111,21 @@ def test_a_free_body_falling_through_the_ground_is_named(tmp_path):
     s = _pass([ground, {"type": "box", "size": [1.0, 1.0, 1.0], "center": [0.0, 0.0, 0.5],
                         "material": "aluminium"}])
     assert overlaps(s, np.array([0.0])) == []
+
+
+def test_a_failing_overlap_test_costs_the_run_nothing(tmp_path, monkeypatch):
+    """Where the test itself fails (here: made to raise), the run still completes and writes
+    its summary, whose message says that the test failed."""
+    import tethernet.drivers.output as output
+
+    def broken(*args, **kwargs):
+        raise ModuleNotFoundError("No module named 'rtree'")
+
+    monkeypatch.setattr(output, "overlap_notes", broken)
+    cube = {"type": "box", "size": [1.0, 1.0, 1.0], "motion": "prescribed",
+            "material": "aluminium"}
+    s = _pass([{**cube, "center": [-2.0, 0.0, 0.0]}, {**cube, "center": [2.0, 0.0, 0.0]}], 0.1)
+    r = runner.run_model(assemble(s), tmp_path)
+    assert r.summary["status"] == "complete"
+    assert r.summary["message"] == ("the test for bodies passing through each other failed "
+                                    "(ModuleNotFoundError(\"No module named 'rtree'\"))")

@@ -238,7 +238,15 @@ def final_attrs(model: Model, writer: ResultsWriter, st, mem, wall: float, faile
 def bodies_passing_through(model: Model, samples) -> list[str]:
     """What the summary says of two bodies that pass through each other (contact between
     bodies is not modelled, ``model/clearance.py``): from the samples' poses where they were
-    recorded, else at the start only (then saying so)."""
+    recorded, else at the start only (then saying so). A test that cannot be made (a library
+    missing, say) is itself a note: it never costs the run its summary."""
+    try:
+        return _passing_through(model, samples)
+    except Exception as exc:  # the summary must be written whatever happens here
+        return [f"the test for bodies passing through each other failed ({exc!r})"]
+
+
+def _passing_through(model: Model, samples) -> list[str]:
     s = model.scenario
     times = samples["time"][()]
     if len(s.debris) < 2 or not len(times):
