@@ -110,7 +110,24 @@ def test_a_free_body_falling_through_the_ground_is_named(tmp_path):
         "debris[0] and debris[1] pass through each other from t = 0.32 s")
     s = _pass([ground, {"type": "box", "size": [1.0, 1.0, 1.0], "center": [0.0, 0.0, 0.5],
                         "material": "aluminium"}])
-    assert overlaps(s, np.array([0.0])) == []
+    assert overlaps(s, np.array([0.0])) == ([], None)
+
+
+def test_the_overlap_test_keeps_to_its_time_budget_and_says_where_it_stopped():
+    """With no time left the test stops at the first close sample and says so; with its
+    budget it tests them all."""
+    from tethernet.model.clearance import overlap_notes
+
+    cube = {"type": "box", "size": [1.0, 1.0, 1.0], "motion": "prescribed",
+            "material": "aluminium"}
+    s = _pass([{**cube, "center": [0.0, 0.0, 0.0]}, {**cube, "center": [1.5, 0.0, 0.0]}])
+    times = np.linspace(0.0, 1.0, 11)
+    centers = np.broadcast_to(np.array([[0.0, 0.0, 0.0], [1.5, 0.0, 0.0]]), (11, 2, 3))
+    turns = np.broadcast_to(np.array([1.0, 0.0, 0.0, 0.0]), (11, 2, 4))
+    assert overlaps(s, times, centers, turns) == ([], None)
+    assert overlap_notes(s, times, centers, turns, budget=-1.0) == [
+        "bodies passing through each other were looked for up to t = 0 s only (the test's "
+        "-1 s budget ran out)"]
 
 
 def test_a_failing_overlap_test_costs_the_run_nothing(tmp_path, monkeypatch):

@@ -107,10 +107,12 @@ def test_tether_input_is_checked():
                                             r"winch segment's natural length, 2 m"):
         load_scenario({"name": "x", "tether": {"enabled": True, "length": 20.0,
                                                "winch_rate": 1.0, "winch_lock_length": 3.0}})
-    for winch, segments in ((20.0, 10), (25.0, 10), (5.0, 1)):
+    for winch, segments, expected in (
+            (20.0, 10, "tether.length = 20.0: expected less than tether.length"),
+            (25.0, 10, "tether.length = 20.0: expected less than tether.length"),
+            (5.0, 1, "tether.segments = 1: expected tether.segments >= 2")):
         with pytest.raises(ScenarioError, match=re.escape(
-                f"tether.winch_length = {winch!r} is not allowed with tether.length = 20.0 and "
-                f"tether.segments = {segments}: expected less than tether.length")):
+                f"tether.winch_length = {winch!r} is not allowed with {expected}")):
             load_scenario({"name": "x", "tether": {"enabled": True, "length": 20.0,
                                                    "segments": segments,
                                                    "winch_length": winch}})

@@ -16,6 +16,7 @@ makes happen; a shallower one, an edge through an edge between the points, may g
 
 from __future__ import annotations
 
+import time
 from typing import NamedTuple
 
 import numpy as np
@@ -26,6 +27,11 @@ from .shapes import load_mesh, reach, surface, winding_number
 
 # an overlap deeper than this (m) is reported: a body resting on another touches at 0
 DEPTH_TOLERANCE = 1e-6
+# the test's wall-time budget (s): past it, the samples after are left untested, and said so
+TIME_BUDGET = 5.0
+# the meshes' nearest-triangle queries (trimesh objects with their trees), by load_mesh's
+# cached Mesh (held here, so that its id stays its own)
+_QUERIES: dict[int, tuple] = {}
 
 
 class Overlap(NamedTuple):
@@ -79,9 +85,21 @@ def signed_distance(d: DebrisConfig, p: np.ndarray) -> np.ndarray:
     import trimesh
 
     m = load_mesh(d)
-    tm = trimesh.Trimesh(m.vertices, m.faces, process=False)
-    distance = trimesh.proximity.closest_point(tm, p)[1]
+    if id(m) not in _QUERIES:
+        _QUERIES[id(m)] = (m, trimesh.Trimesh(m.vertices, m.faces, process=False))
+    distance = trimesh.proximity.closest_point(_QUERIES[id(m)][1], p)[1]
     return np.where(winding_number(p, m.triangles) > 0.5, -distance, distance)
+
+
+def penetration(d: DebrisConfig, p: np.ndarray) -> float:
+    """How deep the deepest of the points ``p`` (body frame) lies inside ``d``'s solid (m; 0
+    where none is inside): ``max(0, -min signed_distance)``, a mesh's nearest-triangle query
+    made for the points inside it only (by the winding number)."""
+    if d.type == "mesh":
+        p = p[winding_number(p, load_mesh(d).triangles) > 0.5]
+        if not len(p):
+            return 0.0
+    return max(0.0, float(-signed_distance(d, p).min()))
 
 
 def _poses(s: Scenario, centers, turns) -> tuple[np.ndarray, np.ndarray]:
@@ -101,49 +119,70 @@ def _poses(s: Scenario, centers, turns) -> tuple[np.ndarray, np.ndarray]:
     return c, r
 
 
-def _depths(d_a, points, d_b, c_a, r_a, c_b, r_b) -> np.ndarray:
+def _depths(d_a, points, d_b, c_a, r_a, c_b, r_b, deadline: float) -> tuple[np.ndarray, int]:
     """The deepest any of ``d_a``'s surface ``points`` lies inside ``d_b`` at each sample
-    (m; 0 where none is), the samples whose bounding spheres are apart skipped."""
+    (m; 0 where none is), the samples whose bounding spheres are apart skipped and, in the
+    others, the points outside ``d_b``'s; and how many samples were tested before the
+    ``deadline`` (``time.perf_counter``) passed."""
     out = np.zeros(len(c_a))
     if not len(points):  # the ground: no surface samples
-        return out
+        return out, len(c_a)
     near = (np.einsum("si,si->s", c_b - c_a, r_b[:, :, 2]) > -reach(d_a)
             if d_b.type == "ground"
             else np.linalg.norm(c_a - c_b, axis=1) < reach(d_a) + reach(d_b))
     for k in np.flatnonzero(near):
-        world = c_a[k] + points @ r_a[k].T
-        inside = -signed_distance(d_b, (world - c_b[k]) @ r_b[k])
-        out[k] = max(0.0, float(inside.max()))
-    return out
+        if time.perf_counter() > deadline:
+            return out, int(k)
+        local = (c_a[k] + points @ r_a[k].T - c_b[k]) @ r_b[k]
+        if d_b.type != "ground":
+            local = local[np.linalg.norm(local, axis=1) <= reach(d_b)]
+        if len(local):
+            out[k] = penetration(d_b, local)
+    return out, len(c_a)
 
 
-def overlaps(s: Scenario, times: np.ndarray, centers=None, turns=None) -> list[Overlap]:
+def overlaps(s: Scenario, times: np.ndarray, centers=None, turns=None,
+             budget: float = TIME_BUDGET) -> tuple[list[Overlap], float | None]:
     """Every pair of bodies of ``s`` that interpenetrate by more than
     :data:`DEPTH_TOLERANCE` at one of the sample ``times`` (``centers``, ``turns``: the
-    samples' ``body_position`` and ``body_orientation``; None: the start only). Pairs of two
-    fixed bodies, and of a fixed body and the ground, are tested at the start only."""
+    samples' ``body_position`` and ``body_orientation``; None: the start only), and the sample
+    time from which the test ran out of its ``budget`` of wall time (s; None: every sample
+    tested). Pairs of two fixed bodies, and of a fixed body and the ground, are tested at the
+    start only."""
     c, r = _poses(s, centers, turns)
     samples = {k: surface_samples(d) for k, d in enumerate(s.debris)}
-    found = []
+    deadline = time.perf_counter() + budget
+    found, until = [], len(c)
     for a in range(len(s.debris)):
         for b in range(a + 1, len(s.debris)):
             da, db = s.debris[a], s.debris[b]
             rows = (slice(0, 1) if da.motion == "fixed" and db.motion == "fixed"
                     else slice(None))
-            depth = np.maximum(
-                _depths(da, samples[a], db, c[rows, a], r[rows, a], c[rows, b], r[rows, b]),
-                _depths(db, samples[b], da, c[rows, b], r[rows, b], c[rows, a], r[rows, a]))
+            ab, tested_ab = _depths(da, samples[a], db, c[rows, a], r[rows, a], c[rows, b],
+                                    r[rows, b], deadline)
+            ba, tested_ba = _depths(db, samples[b], da, c[rows, b], r[rows, b], c[rows, a],
+                                    r[rows, a], deadline)
+            if rows == slice(None):
+                until = min(until, tested_ab, tested_ba)
+            depth = np.maximum(ab, ba)
             hit = np.flatnonzero(depth > DEPTH_TOLERANCE)
             if len(hit):
                 deepest = int(np.argmax(depth))
                 found.append(Overlap(a, b, float(times[rows][hit[0]]), float(depth[deepest]),
                                      float(times[rows][deepest])))
-    return found
+    return found, (None if until >= len(c) else float(times[until]))
 
 
-def overlap_notes(s: Scenario, times, centers=None, turns=None) -> list[str]:
-    """The run summary's words for :func:`overlaps`, one per pair."""
-    return [f"debris[{o.a}] and debris[{o.b}] pass through each other from t = {o.first:.6g} s "
-            f"(up to {o.depth:.3g} m deep, at {o.deepest:.6g} s): contact between two bodies "
-            "is not modelled, so their motion from then on is not physical"
-            for o in overlaps(s, times, centers, turns)]
+def overlap_notes(s: Scenario, times, centers=None, turns=None,
+                  budget: float = TIME_BUDGET) -> list[str]:
+    """The run summary's words for :func:`overlaps`: one per pair, and one where the test
+    ran out of its time budget."""
+    found, until = overlaps(s, times, centers, turns, budget)
+    notes = [f"debris[{o.a}] and debris[{o.b}] pass through each other from t = {o.first:.6g} "
+             f"s (up to {o.depth:.3g} m deep, at {o.deepest:.6g} s): contact between two "
+             "bodies is not modelled, so their motion from then on is not physical"
+             for o in found]
+    if until is not None:
+        notes.append(f"bodies passing through each other were looked for up to t = {until:.6g}"
+                     f" s only (the test's {budget:g} s budget ran out)")
+    return notes

@@ -794,11 +794,15 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials, debris) -> None:
         if name not in materials:
             raise ScenarioError(f"{where} = {name!r} is not a known material; allowed: "
                                 f"{', '.join(sorted(materials))}")
-    if t.winch_length is not None and (t.segments < 2 or t.winch_length >= t.length):
+    if t.winch_length is not None and t.segments < 2:
         raise ScenarioError(f"tether.winch_length = {t.winch_length!r} is not allowed with "
-                            f"tether.length = {t.length!r} and tether.segments = {t.segments}: "
-                            "expected less than tether.length, with tether.segments >= 2 (the "
-                            "other segments share the rest; or leave it unset)")
+                            f"tether.segments = {t.segments}: expected tether.segments >= 2 "
+                            "(with one segment the winch line is the whole tether; leave "
+                            "tether.winch_length unset)")
+    if t.winch_length is not None and t.winch_length >= t.length:
+        raise ScenarioError(f"tether.winch_length = {t.winch_length!r} is not allowed with "
+                            f"tether.length = {t.length!r}: expected less than tether.length "
+                            "(the other segments share the rest; or leave it unset)")
     segment = t.segment_lengths()[0]
     source = ("tether.winch_length" if t.winch_length is not None
               else "tether.length / tether.segments")
