@@ -23,7 +23,6 @@ import math
 import sys
 import tempfile
 
-import numpy as np
 
 import tethernet
 from tethernet.drivers.buffers import time_step
@@ -31,6 +30,7 @@ from tethernet.drivers.compiled import compile_kernels
 from tethernet.model.net import central_node
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
+from tethernet.report.measure import node_debris_contacts
 
 # name: (scenario, overrides, wall-time target in s)
 CASES = {
@@ -54,29 +54,21 @@ CRITERIA = {"first contact": ("first_contact", 1e-3, False),
             "energy balance": ("energy_balance", 1e-4, None)}
 
 
-def first_peak(results, node: int) -> float:
-    """The peak normal force (N) of ``node``'s (0-based) first contact with the debris."""
-    ev = results.contact_events
-    mine = np.flatnonzero((ev["body_a"] == node) & (ev["debris"] >= 0))
-    if not len(mine):
-        return math.nan
-    return float(ev["peak_normal_force"][mine[np.argmin(ev["onset_s"][mine])]])
-
-
 def measure(scenario: str, overrides: dict, fraction: float | None, repeat: int) -> dict:
     """One method on one case: the best of ``repeat`` wall times and the run's figures."""
     overrides = {**overrides, "output.record": ["energy"]}
     if fraction is not None:
         model = assemble(load_scenario(scenario, overrides))
         overrides["integrator.semi_implicit.time_step"] = time_step(model) * fraction
+    node = central_node(load_scenario(scenario, overrides).net.nodes_per_side)
     walls = []
     for _ in range(repeat):
         with tempfile.TemporaryDirectory(prefix="tethernet-targets-") as tmp:
             res = tethernet.run(scenario, overrides=overrides, out=tmp)
             s = res.summary
             walls.append(s["wall_time_s"])
-            node = central_node(load_scenario(scenario, overrides).net.nodes_per_side)
-            peak = first_peak(res, node)
+            contacts = node_debris_contacts(res, node)  # the node's, by onset
+            peak = contacts[0]["peak_normal_force"] if contacts else math.nan
     ev = s["events"]
     return {"wall": min(walls), "accepted": s["steps_accepted"],
             "rejected": s["steps_rejected"], "rhs": s["rhs_evaluations"],

@@ -116,7 +116,8 @@ def test_tether_input_is_checked():
             load_scenario({"name": "x", "tether": {"enabled": True, "length": 20.0,
                                                    "segments": segments,
                                                    "winch_length": winch}})
-    with pytest.raises(ScenarioError, match=r"tether.winch_length = -1.0 is not allowed: expected a number > 0"):
+    with pytest.raises(ScenarioError, match=r"tether.winch_length = -1.0 is not allowed: "
+                                            r"expected a number > 0"):
         load_scenario({"name": "x", "tether": {"enabled": True, "winch_length": -1.0}})
     with pytest.raises(ScenarioError, match=r"tether.winch_lock_length = 6.0 .*less than the "
                                             r"winch segment's natural length, 5 m "
@@ -616,9 +617,10 @@ def test_a_wound_tether_with_a_bridle_runs_from_the_drum_to_the_apex():
     bit for bit (the bridle's threads come after the tether's); the free tether nodes straight
     from the last wound one to the bridle's apex, ``bridle_length / 2`` above the corner
     masses' centre, which starts at rest, their velocities falling linearly to it."""
-    center = assemble(_yo_yo())
+    start = _yo_yo()
+    center = assemble(start)
     bridle = assemble(_wound(tether={"attach": "bridle", "bridle_length": 0.4},
-                             center=_yo_yo().initial.center, velocity=_yo_yo().initial.velocity))
+                             center=start.initial.center, velocity=start.initial.velocity))
     (pos_c, vel_c), (pos, vel) = _positions(center), _positions(bridle)
     assert np.array_equal(pos[13:25], pos_c[13:25]) and np.array_equal(vel[13:25],
                                                                          vel_c[13:25])
@@ -666,8 +668,8 @@ def test_a_spinning_drum_unwinds_its_tether_and_despins_as_a_yo_yo(
     from the tangent point, everything turning rigidly with the drum, no friction: the net
     flies out, the tether unwinds as an inextensible line off a cylinder (the free length
     ``sqrt(D^2 - rho^2)`` is ``l_0 + rho u``, ``u`` the angle the tangent point has moved back
-    on the drum, to 0.07 m, as the winding's, the 0.25 m chords on the curve), and the drum gives its spin to the
-    net: a point mass ``m`` on a massless line stops the drum (``I_zz``) when the free length
+    on the drum, to 0.07 m, as the winding's, the 0.25 m chords on the curve), and the drum
+    gives its spin to the net: a point mass ``m`` on a massless line stops the drum (``I_zz``) when the free length
     reaches ``sqrt((I_zz + m rho^2) / m + l_0^2)`` (angular momentum and energy kept; Kaplan,
     *Modern Spacecraft Dynamics and Control*, the yo-yo de-spinner). The net is not a point:
     the free lengths of its centre node and of its centre of mass at the instant the drum

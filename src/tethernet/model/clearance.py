@@ -82,24 +82,34 @@ def signed_distance(d: DebrisConfig, p: np.ndarray) -> np.ndarray:
             e = np.abs(p) - 0.5 * np.asarray(d.size, float)
         return (np.minimum(e.max(axis=1), 0.0)
                 + np.linalg.norm(np.maximum(e, 0.0), axis=1))
+    distance = _mesh_distance(d, p)
+    return np.where(_inside_mesh(d, p), -distance, distance)
+
+
+def _inside_mesh(d: DebrisConfig, p: np.ndarray) -> np.ndarray:
+    """Where the points ``p`` (body frame) lie inside ``d``'s mesh: its winding number 1."""
+    return winding_number(p, load_mesh(d).triangles) > 0.5
+
+
+def _mesh_distance(d: DebrisConfig, p: np.ndarray) -> np.ndarray:
+    """The distance (m) of the points ``p`` (body frame) from ``d``'s mesh's nearest triangle
+    (trimesh's query, made once per mesh)."""
     import trimesh
 
     m = load_mesh(d)
     if id(m) not in _QUERIES:
         _QUERIES[id(m)] = (m, trimesh.Trimesh(m.vertices, m.faces, process=False))
-    distance = trimesh.proximity.closest_point(_QUERIES[id(m)][1], p)[1]
-    return np.where(winding_number(p, m.triangles) > 0.5, -distance, distance)
+    return trimesh.proximity.closest_point(_QUERIES[id(m)][1], p)[1]
 
 
 def penetration(d: DebrisConfig, p: np.ndarray) -> float:
     """How deep the deepest of the points ``p`` (body frame) lies inside ``d``'s solid (m; 0
     where none is inside): ``max(0, -min signed_distance)``, a mesh's nearest-triangle query
     made for the points inside it only (by the winding number)."""
-    if d.type == "mesh":
-        p = p[winding_number(p, load_mesh(d).triangles) > 0.5]
-        if not len(p):
-            return 0.0
-    return max(0.0, float(-signed_distance(d, p).min()))
+    if d.type != "mesh":
+        return max(0.0, float(-signed_distance(d, p).min()))
+    inside = p[_inside_mesh(d, p)]
+    return float(_mesh_distance(d, inside).max()) if len(inside) else 0.0
 
 
 def _poses(s: Scenario, centers, turns) -> tuple[np.ndarray, np.ndarray]:

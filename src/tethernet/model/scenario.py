@@ -803,19 +803,19 @@ def _check_tether(t: TetherConfig, c: ChaserConfig, materials, debris) -> None:
         raise ScenarioError(f"tether.winch_length = {t.winch_length!r} is not allowed with "
                             f"tether.length = {t.length!r}: expected less than tether.length "
                             "(the other segments share the rest; or leave it unset)")
-    segment = t.segment_lengths()[0]
+    winch = t.segment_lengths()[0]
     source = ("tether.winch_length" if t.winch_length is not None
               else "tether.length / tether.segments")
     lock = t.lock_length()
-    if (t.winch_rate > 0.0 and lock >= segment) or (t.winch_rate < 0.0 and lock <= segment):
+    if (t.winch_rate > 0.0 and lock >= winch) or (t.winch_rate < 0.0 and lock <= winch):
         raise ScenarioError(f"tether.winch_lock_length = {lock!r} is not allowed with "
                             f"tether.winch_rate = {t.winch_rate!r}: expected "
                             f"{'less' if t.winch_rate > 0.0 else 'more'} than the winch "
-                            f"segment's natural length, {segment:.4g} m ({source})")
-    if t.winch_actuator.control == "tension" and lock >= segment:
+                            f"segment's natural length, {winch:.4g} m ({source})")
+    if t.winch_actuator.control == "tension" and lock >= winch:
         raise ScenarioError(f"tether.winch_lock_length = {lock!r} is not allowed with "
                             "tether.winch_actuator.control = 'tension': expected less than the "
-                            f"winch segment's natural length, {segment:.4g} m (the shortest it "
+                            f"winch segment's natural length, {winch:.4g} m (the shortest it "
                             "reels in to)")
     _check_actuator("tether.winch_actuator", t.winch_actuator)
     if c.position is not None:

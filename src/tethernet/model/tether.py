@@ -122,9 +122,9 @@ def tether_state(tether: Tether, s: Scenario, pos: np.ndarray,
     masses' centre; the wound tether nodes on the drum (:func:`wound_layout`), moving with it;
     the others on the straight line from the chaser (or the last wound node) to the tether's
     far end, spaced in proportion to their segments' natural lengths (slack where that line is
-    shorter than the tether), their velocities
-    interpolated between the chaser's (the last wound node's) and the far end's (the
-    attachment node's own; the bridle's apex is at rest)."""
+    shorter than the tether), their velocities interpolated between the chaser's (the last
+    wound node's) and the far end's (the attachment node's own; the bridle's apex is at
+    rest)."""
     t, c = s.tether, s.chaser
     anchor = pos[tether.attach].mean(axis=0)
     bridle = t.attach == "bridle"
@@ -177,11 +177,11 @@ def wound_layout(tether: Tether, s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     contact), the pitch ``p = 2.5 max r_k`` (successive turns clear of each other), and
     ``phi_(k-1) - phi_k`` the angle that makes the chord from the node before (``o`` for the
     first) exactly its segment's natural length (the winch line's for the first), so that
-    every wound segment starts unstretched. Each node moves with the drum, ``v + w x R x_k``. A tangent start places the
-    net on the line from the last wound node along ``(sin phi_m, -cos phi_m, 0)`` (body frame).
-    Refused here, where the nodes' radii are known, naming the fields: a first node whose
-    sphere is a segment long or more (no chord reaches it), and turns whose spheres leave the
-    drum's height at either end."""
+    every wound segment starts unstretched. Each node moves with the drum, ``v + w x R x_k``.
+    A tangent start places the net on the line from the last wound node along ``(sin phi_m,
+    -cos phi_m, 0)`` (body frame). Refused here, where the nodes' radii are known, naming the
+    fields: a first node whose sphere is as long as the winch line or longer (no chord reaches
+    it), and turns whose spheres leave the drum's height at either end."""
     t = s.tether
     m = t.wound_segments
     if not m:
