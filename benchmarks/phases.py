@@ -61,8 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     fixed, split, parallel, extended, shaped = buffers.model_switches(model)
     stop, no_sample, index = np.zeros(1), np.zeros(1, dtype=bool), np.zeros(1, dtype=np.int64)
     refs = tuple(map(reference, (model.system, mem, work, st, smp)))
+    implicit = drive.implicit_switch(drive.METHODS[model.scenario.integrator.method])
     status = drive.advance(True, stop, no_sample, index, y, *refs, fixed, split,
-                           parallel, extended, shaped)  # starts at t = 0: the rates, the contacts
+                           parallel, extended, shaped, implicit)  # starts at t = 0: the rates, the contacts
     print(f"{args.scenario}: {n} nodes, {model.net.thread_count} threads, "
           f"method {model.scenario.integrator.method}")
     print(f"{'t (s)':>7} {'accepted/s':>11} {'rejected/s':>11} {'snaps/s':>9} "
@@ -76,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         stop[0], index[0] = t, 0
         while True:  # a full contact-event log returns early: count it, empty it, go on
             status = drive.advance(False, stop, no_sample, index, y, *refs, fixed, split,
-                                   parallel, extended, shaped)
+                                   parallel, extended, shaped, implicit)
             contacts += int(mem.log_count[0])  # contacts that ended
             mem.log_count[0] = 0
             if status != layout.LOG_FULL:

@@ -52,6 +52,7 @@ CASES: dict[str, tuple[str, dict, bool]] = {
     "capture-hc-nofriction": ("capture", {"contact.friction": "none"}, False),
     "capture-hc-rkc": ("capture", {"integrator.method": "dopri5-rkc"}, False),
     "capture-hc-semi": ("capture", {"integrator.method": "semi-implicit"}, False),
+    "capture-hc-imex": ("capture", {"integrator.method": "imex"}, False),
     "capture-large-21-semi": ("capture-large-21", {"integrator.method": "semi-implicit"}, False),
     **{f"capture-{m}": ("capture", {"contact.normal": m}, False) for m in CAPTURE_MODELS},
     "capture-free": ("capture-free", {}, False),

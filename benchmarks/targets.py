@@ -10,6 +10,12 @@ net) within 2 %, and an energy balance of at most 1e-4. The wall time is the run
     python benchmarks/targets.py                                  # both cases, every method
     python benchmarks/targets.py --cases capture --methods dopri5 semi-implicit --repeat 3
     python benchmarks/targets.py --markdown targets.md            # also a Markdown table
+    python benchmarks/targets.py --cases capture --methods dopri5 imex --draws 5
+
+``--draws N`` runs each method instead at ``integrator.dopri5.atol`` times 1, 0.99, 0.98, 1.01,
+1.02, ... (N runs): the capture is chaotic after its first impacts, so one run is one draw of
+its cost and events; it prints each method's median wall time, steps and right-hand sides and
+the range of its closures (the methods with no ``atol``, the semi-implicit ones, are left out).
 
 The cases are the paper's capture (8 s, target 1.0 s) and its 11 x 11 variant (0.5 m mesh,
 target 10 s). ``capture-large``'s target (150 s, against a run at a quarter of the step)
@@ -20,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import sys
 import tempfile
 
@@ -42,6 +49,7 @@ CASES = {
 METHODS = {
     "dopri5": ({"integrator.method": "dopri5"}, None),
     "dopri5-rkc": ({"integrator.method": "dopri5-rkc"}, None),
+    "imex": ({"integrator.method": "imex"}, None),
     "semi-implicit": ({"integrator.method": "semi-implicit"}, None),
     "semi-implicit h/2": ({"integrator.method": "semi-implicit"}, 0.5),
     "semi-implicit h/4": ({"integrator.method": "semi-implicit"}, 0.25),
@@ -75,6 +83,25 @@ def measure(scenario: str, overrides: dict, fraction: float | None, repeat: int)
             "first_contact": ev["first_contact"], "closure": ev["closure"],
             "first_peak": peak, "energy_balance": s["energy_balance_error"],
             "node": node + 1}
+
+
+def draw_factors(count: int) -> list[float]:
+    """``atol`` factors of ``count`` draws: 1, 0.99, 0.98, 1.01, 1.02, 0.97, 1.03, ..."""
+    steps, k = [0, -1, -2, 1, 2], 3
+    while len(steps) < count:
+        steps += [-k, k]
+        k += 1
+    return [1.0 + 0.01 * s for s in steps[:count]]
+
+
+def draws(scenario: str, overrides: dict, count: int) -> dict:
+    """``count`` runs at the :func:`draw_factors` of ``atol``: the medians of wall, accepted
+    and rejected steps and right-hand sides, and every run's closure."""
+    rows = [measure(scenario, {**overrides, "integrator.dopri5.atol": 1e-6 * f}, None, 1)
+            for f in draw_factors(count)]
+    med = {k: statistics.median(r[k] for r in rows)
+           for k in ("wall", "accepted", "rejected", "rhs")}
+    return {**med, "closures": [r["closure"] for r in rows]}
 
 
 def judge(row: dict, reference: dict, wall_target: float) -> dict[str, bool]:
@@ -128,10 +155,24 @@ def main(argv=None) -> int:
     p.add_argument("--methods", nargs="+", choices=list(METHODS), default=list(METHODS))
     p.add_argument("--repeat", type=int, default=1)
     p.add_argument("--markdown", metavar="FILE")
+    p.add_argument("--draws", type=int, default=0, metavar="N",
+                   help="N runs per method at perturbed atol: medians and closures")
     args = p.parse_args(argv)
     methods = ["dopri5"] + [m for m in args.methods if m != "dopri5"]  # the reference first
     for method in sorted({METHODS[m][0]["integrator.method"] for m in methods}):
         compile_kernels(method)
+    if args.draws > 0:
+        for case in args.cases:
+            scenario, overrides, _ = CASES[case]
+            for m in methods:
+                settings, fraction = METHODS[m]
+                if fraction is not None or settings["integrator.method"] == "semi-implicit":
+                    continue
+                d = draws(scenario, {**overrides, **settings}, args.draws)
+                closures = ", ".join(f"{c:.4f}" for c in d["closures"])
+                print(f"{case} {m}: median wall {d['wall']:.2f} s, {d['accepted']:.0f} / "
+                      f"{d['rejected']:.0f} steps, {d['rhs']:.0f} rhs; closures {closures}")
+        return 0
     out = []
     for case in args.cases:
         scenario, overrides, target = CASES[case]

@@ -3,7 +3,7 @@ drivers/compile_plan.py): each method's kernels compiled serially into an empty 
 process of its own, with every kernel's signatures and callees. Run it after editing the
 kernels (tests/test_compile_plan.py says when a plan is older than them):
 
-    python scripts/make_compile_plans.py              # every variant (12, about 30 min)
+    python scripts/make_compile_plans.py              # every variant (24, about 40 min)
     python scripts/make_compile_plans.py dopri5 semi-implicit-parallel
 """
 
@@ -14,7 +14,7 @@ import subprocess
 import sys
 import tempfile
 
-METHODS = ("dopri5", "dopri5-rkc", "semi-implicit")
+METHODS = ("dopri5", "dopri5-rkc", "semi-implicit", "imex")
 # every method, serial and on all cores: the paper's net, the capture system's model, and
 # that with the other debris shapes
 VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-extended", "-shapes") for p in ("", "-parallel")

@@ -32,6 +32,7 @@ CASES: dict[str, tuple[str, dict]] = {
     "capture-hc-nofriction": ("capture", {"contact.friction": "none"}),
     "capture-hc-rkc": ("capture", {"integrator.method": "dopri5-rkc"}),
     "capture-hc-semi": ("capture", {"integrator.method": "semi-implicit"}),
+    "capture-hc-imex": ("capture", {"integrator.method": "imex"}),
     "capture-free": ("capture-free", {}),
     "capture-tumbling": ("capture-tumbling", {}),
     "capture-linear": ("capture", {"contact.normal": "linear"}),

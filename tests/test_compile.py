@@ -254,7 +254,8 @@ def test_a_system_beyond_its_scenarios_declared_model_is_refused(monkeypatch):
 
 
 @pytest.mark.parametrize("method", ["dopri5", pytest.param("semi-implicit",
-                                                            marks=pytest.mark.slow)])
+                                                            marks=pytest.mark.slow),
+                                    pytest.param("imex", marks=pytest.mark.slow)])
 def test_pauses_change_nothing(tmp_path, monkeypatch, method):
     """The stepper returning to Python after every few steps (and the samples written at
     each return) gives the same run, bit for bit, as the default pauses: same steps, same

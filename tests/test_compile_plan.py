@@ -21,7 +21,7 @@ from tethernet.drivers.compile_plan import (PLANS_DIR, WORKERS_VARIABLE, availab
 from tethernet.kernels import source_fingerprint
 
 VARIANTS = tuple(f"{m}{p}{s}" for s in ("", "-extended", "-shapes") for p in ("", "-parallel")
-                 for m in ("dopri5", "dopri5-rkc", "semi-implicit"))
+                 for m in ("dopri5", "dopri5-rkc", "semi-implicit", "imex"))
 
 
 @pytest.mark.parametrize("method", VARIANTS)

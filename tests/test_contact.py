@@ -280,7 +280,7 @@ def _integrate_to(target, model, y, mem, work, st, smp, begin=False):
     status = drive.advance(begin, np.array([target]), np.array([False]),
                            np.zeros(1, dtype=np.int64), y,
                            *map(reference, (model.system, mem, work, st, smp)),
-                           *buffers.model_switches(model))
+                           *buffers.model_switches(model), None)
     assert status == layout.DONE
 
 

@@ -45,6 +45,7 @@ def test_sample_energy_columns_are_the_catalogue():
     ("dopri5", (None, None, None, None, None)),
     ("dopri5-rkc", (None, True, None, None, None)),
     ("semi-implicit", (True, True, None, None, None)),
+    ("imex", (None, True, None, None, None)),
 ])
 def test_method_codes_map_to_their_switches(method, expected):
     assert drive.switches(drive.METHODS[method], False) == expected
@@ -58,6 +59,13 @@ def test_method_codes_map_to_their_switches(method, expected):
 def test_unknown_method_code_is_refused():
     with pytest.raises(ValueError, match="unknown method code 7"):
         drive.switches(7, False)
+    with pytest.raises(ValueError, match="unknown method code 7"):
+        drive.implicit_switch(7)
+
+
+def test_only_imex_takes_the_implicit_stepper():
+    assert [drive.implicit_switch(code) for code in sorted(drive.METHODS.values())] == \
+        [None, None, None, True]
 
 
 def test_every_method_has_a_driver():

@@ -314,7 +314,7 @@ def test_deprecation_is_said_once_per_process():
                  "integrator.semi_implicit.contact_resolution", "'semi-implicit'",
                  id="contact_resolution-with-dopri5-rkc"),
     pytest.param({**SEMI, "integrator.dopri5.rtol": 1e-7}, "integrator.dopri5.rtol",
-                 "'dopri5', 'dopri5-rkc' or 'scipy'", id="rtol-with-semi-implicit"),
+                 "'dopri5', 'dopri5-rkc', 'imex' or 'scipy'", id="rtol-with-semi-implicit"),
 ])
 def test_option_of_another_method_refused(overrides, field, allowed):
     """An option the chosen method does not read is refused, naming it, the method and the

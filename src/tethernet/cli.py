@@ -151,7 +151,8 @@ def cmd_compile(args) -> int:
 
     from .drivers.compile_plan import variant_name
 
-    methods = ["dopri5", "dopri5-rkc", "semi-implicit"] if "all" in args.method else args.method
+    methods = ["dopri5", "dopri5-rkc", "semi-implicit", "imex"] if "all" in args.method \
+        else args.method
     # (extended, shaped): the paper's net, the capture system's model, that with the shapes
     models = ((False, False), (True, False), (True, True)) if args.extended else ((False, False),)
     for method in methods:
@@ -272,7 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
     k = sub.add_parser("compile", help="compile the kernels into the cache once (for a "
                        "container image or a worker's start-up)")
     k.add_argument("--method", nargs="+", default=["dopri5"],
-                   choices=["dopri5", "dopri5-rkc", "semi-implicit", "all"])
+                   choices=["dopri5", "dopri5-rkc", "semi-implicit", "imex", "all"])
     k.add_argument("--parallel", action="store_true",
                    help="also the variants on all cores (integrator.parallel)")
     k.add_argument("--extended", action="store_true",

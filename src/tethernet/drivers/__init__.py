@@ -20,6 +20,7 @@ DRIVERS: dict[str, tuple[str, str]] = {
     "dopri5": ("compiled", "run_compiled"),
     "dopri5-rkc": ("compiled", "run_compiled"),
     "semi-implicit": ("compiled", "run_compiled"),
+    "imex": ("compiled", "run_compiled"),
     "scipy": ("scipy_rk45", "run_scipy"),
 }
 

@@ -13,6 +13,7 @@ from ..kernels.refs import reference
 from ..kernels.state import new_damping, new_memory, new_work
 from ..kernels.steppers import drive
 from ..kernels.steppers.common import NORM_MAX, NORM_RMS, Samples, Settings, Stepper
+from ..kernels.steppers.imex import LAW_COLUMNS, RATE_ROWS
 from ..model.net import highest_natural_frequency_bound
 from ..model.system import Model
 from ..results import ResultsWriter, recorded
@@ -76,14 +77,18 @@ def new_stepper(model: Model) -> Stepper:
     split = model_switches(model)[1]
     damp = new_damping(*((model.system.node_count, model.net.thread_count,
                           len(model.system.thread_class)) if split else (0, 0, 0)))
-    base = n if s.method == "dopri5-rkc" else 0
-    clock = np.array([0.0, h, 0.0])
-    return Stepper(k=np.zeros((7, n)), y_new=np.zeros(n), y_tmp=np.zeros(n), err=np.zeros(n),
+    base = n if s.method in ("dopri5-rkc", "imex") else 0
+    # imex's implicit set: at most every contact slot
+    slots = model.node_count * model.system.slots_per_node if s.method == "imex" else 0
+    clock = np.array([0.0, h, 0.0, 1.0])
+    rates = RATE_ROWS if s.method == "imex" else 7
+    return Stepper(k=np.zeros((rates, n)), y_new=np.zeros(n), y_tmp=np.zeros(n), err=np.zeros(n),
                    atol=model.atol.copy(), settings=settings, clock=clock,
                    counters=np.zeros(layout.COUNTER_COUNT, np.int64),
                    pause_at=np.full(1, np.iinfo(np.int64).max), fail=np.full(4, np.nan),
                    taut=np.zeros(model.net.thread_count, np.int8), base=np.zeros(base),
-                   damp=damp)
+                   damp=damp, implicit_slots=np.zeros(slots + 1, np.int64),
+                   implicit_law=np.zeros((slots, LAW_COLUMNS)))
 
 
 def switches(method: str, parallel: bool, extended: bool = False, shaped: bool = False) -> tuple:

@@ -51,7 +51,9 @@ def compile_kernels(method: str = "dopri5", parallel: bool = False,
     called with a line of text when compiling starts (not when the cache has every kernel) and
     as each kernel is compiled.
     """
-    key = switches(method, parallel, extended, shaped)
+    switch = switches(method, parallel, extended, shaped)
+    # the stepper switch too: imex has dopri5-rkc's switches and a stepper of its own
+    key = (*switch, steppers.implicit_switch(steppers.METHODS[method]))
     if key in _compiled:
         return 0.0
     variant = variant_name(method, parallel, extended, shaped)
@@ -68,7 +70,7 @@ def compile_kernels(method: str = "dopri5", parallel: bool = False,
     if marker is not None and not marker.exists():
         _compile_on_cores(variant, progress)
     with _compile_progress(variant, progress):
-        if drive(assemble(tiny), None, None, key)[-1]:
+        if drive(assemble(tiny), None, None, switch)[-1]:
             raise KeyboardInterrupt  # a signal while compiling: it stops the run to come
     _compiled[key] = time.perf_counter() - t0
     if marker is not None:
@@ -191,6 +193,7 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
     y, wall, signum)``, ``signum`` the signal that stopped it, or 0."""
     fixed, split, parallel, extended, shaped = (switch if switch is not None
                                                 else model_switches(model))
+    implicit = steppers.implicit_switch(steppers.METHODS[model.scenario.integrator.method])
     mem, work = new_memory_and_work(model)
     st = new_stepper(model)
     smp = new_samples(model, sample_rows(model))
@@ -210,7 +213,7 @@ def drive(model: Model, writer: ResultsWriter | None, progress: Callable[[float]
             t_call = time.perf_counter()
             status = steppers.advance(begin, model.stop_time, model.stop_is_sample, stop_index,
                                       y, system_ref, mem_ref, work_ref, st_ref, smp_ref, fixed,
-                                      split, parallel, extended, shaped)
+                                      split, parallel, extended, shaped, implicit)
             begin = False
             now = time.perf_counter()
             if status == layout.PAUSED:

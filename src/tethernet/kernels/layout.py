@@ -58,6 +58,7 @@ FRAME_BODY = -2
 CLOCK_TIME = 0       # t of the last accepted step, s
 CLOCK_STEP = 1       # the next step to try, s
 CLOCK_PREVIOUS = 2   # t of the accepted step before it, s
+CLOCK_ERROR = 3      # the scaled error of the last accepted step (imex's step control)
 
 # --- Stepper.fail: where and why an integration stopped (NaN time while it has not)
 FAIL_TIME = 0        # s

@@ -423,7 +423,7 @@ class OptionTable(NamedTuple):
 # [integrator.<name>]: dopri5-rkc is dopri5 plus the damping sub-flow, and scipy's RK45 is also
 # Dormand-Prince 5(4) (it reads rtol and atol; its error norm is always RMS, reference.py)
 OPTION_TABLES: dict[str, OptionTable] = {
-    "dopri5": OptionTable(("dopri5", "dopri5-rkc", "scipy"),
+    "dopri5": OptionTable(("dopri5", "dopri5-rkc", "imex", "scipy"),
                           "method 'semi-implicit' takes fixed steps without error control "
                           "(set integrator.semi_implicit.time_step)"),
     "semi_implicit": OptionTable(("semi-implicit",),
@@ -450,7 +450,7 @@ class IntegratorConfig:
     still read, with a :class:`ScenarioDeprecationWarning`.
     """
 
-    method: Literal["dopri5", "dopri5-rkc", "semi-implicit", "scipy"] = "dopri5"
+    method: Literal["dopri5", "dopri5-rkc", "semi-implicit", "imex", "scipy"] = "dopri5"
     # the fixed step (s); default 1 / omega_max, half the threads' stability bound
     # (kernels/semi_implicit.py)
     time_step: float | None = _option("semi_implicit", None, POSITIVE)
@@ -1126,7 +1126,7 @@ def validate(s: Scenario) -> Scenario:
             "integrator.method = 'scipy' is not allowed with " + " and ".join(given)
             + ": scipy's RK45 runs only without contact (no debris, contact.self_contact = "
             "false; contact memory needs the compiled stepper); with contact use 'dopri5', "
-            "'dopri5-rkc' or 'semi-implicit'")
+            "'dopri5-rkc', 'semi-implicit' or 'imex'")
     for name in s.output.record:
         if name != "all" and name not in SAMPLE_FIELDS:
             raise ScenarioError(f"output.record: {name!r} is not a sample dataset; allowed: "

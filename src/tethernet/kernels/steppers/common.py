@@ -53,6 +53,9 @@ class Stepper(NamedTuple):
     # the damping sub-flow of dopri5-rkc and semi-implicit (rkc.py); empty otherwise
     base: np.ndarray       # (n,) the state after the first damping half-step (dopri5-rkc)
     damp: Damping
+    # imex's implicit set (imex.py: implicit_set); empty for the other methods
+    implicit_slots: np.ndarray  # (S + 1,) int64: the count, then the contact slots
+    implicit_law: np.ndarray    # (S, imex.LAW_COLUMNS) their friction laws
 
 
 class Samples(NamedTuple):

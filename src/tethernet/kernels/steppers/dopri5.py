@@ -102,17 +102,20 @@ def initial_step(t, y, f0, system, mem, work, st, norm, split, parallel, extende
 
 
 @kernel
-def _dense(y, k, h, theta, c):
-    """Component ``c`` of the dense output at ``t + theta h``."""
+def _dense(y, k, h, theta, c, dense):
+    """Component ``c`` of the dense output at ``t + theta h``: ``y + h sum_s k_s (dense_s .
+    [theta, theta^2, theta^3, theta^4])``, ``dense`` the method's table (:data:`P` here, the
+    IMEX stepper's Hermite table in imex.py), one row per stage in ``k``."""
     acc = 0.0
-    for s in range(7):
-        b = theta * (P[s, 0] + theta * (P[s, 1] + theta * (P[s, 2] + theta * P[s, 3])))
+    for s in range(dense.shape[0]):
+        b = theta * (dense[s, 0] + theta * (dense[s, 1] + theta * (dense[s, 2]
+                                                                  + theta * dense[s, 3])))
         acc += k[s, c] * b
     return y[c] + h * acc
 
 
 @kernel
-def _dense_pose(system, d, t, y, k, h, theta, extended):
+def _dense_pose(system, d, t, y, k, h, theta, extended, dense):
     """Debris ``d``'s centre, axis and orientation at ``t + theta h``, a free body's on the
     dense output: ``(cx, cy, cz, ax, ay, az, qw, qx, qy, qz)``. ``extended`` None (the paper's
     net, drive.py: no free body) compiles the other bodies' pose only."""
@@ -121,26 +124,30 @@ def _dense_pose(system, d, t, y, k, h, theta, extended):
             b = system.debris_block[d]
             o = b + BODY_ORIENTATION
             qw, qx, qy, qz = unit_quaternion(
-                _dense(y, k, h, theta, o), _dense(y, k, h, theta, o + 1),
-                _dense(y, k, h, theta, o + 2), _dense(y, k, h, theta, o + 3))
+                _dense(y, k, h, theta, o, dense), _dense(y, k, h, theta, o + 1, dense),
+                _dense(y, k, h, theta, o + 2, dense), _dense(y, k, h, theta, o + 3, dense))
             ax, ay, az = rotate(qw, qx, qy, qz, 0.0, 0.0, 1.0)
-            return (_dense(y, k, h, theta, b + BODY_CENTER),
-                    _dense(y, k, h, theta, b + BODY_CENTER + 1),
-                    _dense(y, k, h, theta, b + BODY_CENTER + 2), ax, ay, az, qw, qx, qy, qz)
+            return (_dense(y, k, h, theta, b + BODY_CENTER, dense),
+                    _dense(y, k, h, theta, b + BODY_CENTER + 1, dense),
+                    _dense(y, k, h, theta, b + BODY_CENTER + 2, dense), ax, ay, az, qw, qx, qy,
+                    qz)
     cx, cy, cz, ax, ay, az = debris_pose(system, d, t + theta * h, y, extended)
     _, _, _, qw, qx, qy, qz = body_pose(system, d, t + theta * h, y, extended)
     return cx, cy, cz, ax, ay, az, qw, qx, qy, qz
 
 
 @kernel
-def _onset_penetration(theta, t, y, k, h, system, work, extended, shaped):
-    """Penetration of the newest contact at ``t + theta h`` on the dense output."""
+def _onset_penetration(theta, t, y, k, h, system, work, extended, shaped, dense):
+    """Penetration of the newest contact at ``t + theta h`` on the dense output (``dense``:
+    :func:`_dense`)."""
     if work.ints[INT_NEW_KIND] == 1:
         i = work.ints[INT_NEW_A]
         j = work.ints[INT_NEW_B]
-        dx = _dense(y, k, h, theta, 3 * j) - _dense(y, k, h, theta, 3 * i)
-        dy = _dense(y, k, h, theta, 3 * j + 1) - _dense(y, k, h, theta, 3 * i + 1)
-        dz = _dense(y, k, h, theta, 3 * j + 2) - _dense(y, k, h, theta, 3 * i + 2)
+        dx = _dense(y, k, h, theta, 3 * j, dense) - _dense(y, k, h, theta, 3 * i, dense)
+        dy = (_dense(y, k, h, theta, 3 * j + 1, dense)
+              - _dense(y, k, h, theta, 3 * i + 1, dense))
+        dz = (_dense(y, k, h, theta, 3 * j + 2, dense)
+              - _dense(y, k, h, theta, 3 * i + 2, dense))
         return (system.node_radius[i] + system.node_radius[j]
                 - math.sqrt(dx * dx + dy * dy + dz * dz))
     slot = work.ints[INT_NEW_A]
@@ -151,20 +158,21 @@ def _onset_penetration(theta, t, y, k, h, system, work, extended, shaped):
         d += 1
     f = local - system.debris_slot_offset[d]
     cx, cy, cz, ax, ay, az, qw, qx, qy, qz = _dense_pose(system, d, t, y, k, h, theta,
-                                                         extended)
+                                                         extended, dense)
     size = system.debris_size
     delta, _, _, _, _ = body_contact(
-        system.debris_type[d], system.geometry_mode, f, _dense(y, k, h, theta, 3 * i),
-        _dense(y, k, h, theta, 3 * i + 1), _dense(y, k, h, theta, 3 * i + 2),
+        system.debris_type[d], system.geometry_mode, f, _dense(y, k, h, theta, 3 * i, dense),
+        _dense(y, k, h, theta, 3 * i + 1, dense), _dense(y, k, h, theta, 3 * i + 2, dense),
         system.node_radius[i], cx, cy, cz, ax, ay, az, qw, qx, qy, qz, size[d, 0], size[d, 1],
         size[d, 2], system.debris_mesh_root[d], system, work, slot, shaped)
     return delta
 
 
 @kernel
-def locate_onset(t, y, k, h, system, work, extended, shaped):
+def locate_onset(t, y, k, h, system, work, extended, shaped, dense):
     """Step fraction ``theta`` at which the newest contact's penetration reaches half the
-    onset tolerance, by bisection on the dense output; -1 if it cannot be bracketed."""
+    onset tolerance, by bisection on the dense output (``dense``: :func:`_dense`); -1 if it
+    cannot be bracketed."""
     if work.ints[INT_NEW_KIND] == 1:
         radius = min(system.node_radius[work.ints[INT_NEW_A]],
                      system.node_radius[work.ints[INT_NEW_B]])
@@ -173,13 +181,13 @@ def locate_onset(t, y, k, h, system, work, extended, shaped):
     target = 0.5 * system.onset_tolerance * radius
     lo = 0.0
     hi = 1.0
-    if _onset_penetration(lo, t, y, k, h, system, work, extended, shaped) >= target:
+    if _onset_penetration(lo, t, y, k, h, system, work, extended, shaped, dense) >= target:
         return -1.0
-    if _onset_penetration(hi, t, y, k, h, system, work, extended, shaped) <= target:
+    if _onset_penetration(hi, t, y, k, h, system, work, extended, shaped, dense) <= target:
         return -1.0
     for _ in range(50):
         mid = 0.5 * (lo + hi)
-        if _onset_penetration(mid, t, y, k, h, system, work, extended, shaped) > target:
+        if _onset_penetration(mid, t, y, k, h, system, work, extended, shaped, dense) > target:
             hi = mid
         else:
             lo = mid
@@ -187,7 +195,9 @@ def locate_onset(t, y, k, h, system, work, extended, shaped):
 
 
 @kernel
-def _largest_error_node(err, y, y_new, atol, rtol, n):
+def largest_error_node(err, y, y_new, atol, rtol, n):
+    """The node (0-based) whose position or velocity has the largest scaled error, or -1 where
+    it is another component (where a failed step says it failed)."""
     worst = 0.0
     where = 0
     for c in range(err.shape[0]):
@@ -263,7 +273,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extende
         if e <= 1.0:
             if work.scalars[SCALAR_NEW_RATIO] > system.onset_tolerance and \
                     retries < MAX_ONSET_RETRIES:
-                theta = locate_onset(t, base, k, h, system, work, extended, shaped)
+                theta = locate_onset(t, base, k, h, system, work, extended, shaped, P)
                 if 0.0 < theta < 1.0 and theta * h > min_step:
                     clock[CLOCK_STEP] = theta * h
                     retries += 1
@@ -303,7 +313,7 @@ def integrate_to(target, y, system, mem, work, st, smp, split, parallel, extende
                 clock[CLOCK_STEP] = 0.25 * h
             if clock[CLOCK_STEP] < min_step:
                 st.fail[FAIL_TIME] = t
-                st.fail[FAIL_WHERE] = _largest_error_node(err, y, y_new, st.atol, rtol, n)
+                st.fail[FAIL_WHERE] = largest_error_node(err, y, y_new, st.atol, rtol, n)
                 st.fail[FAIL_OTHER] = -1
                 st.fail[FAIL_VALUE] = clock[CLOCK_STEP]
                 return NOT_FINITE if not math.isfinite(e) else STEP_COLLAPSE

@@ -16,7 +16,11 @@ method           fixed    split    stepping
 dopri5           None     None     dopri5.integrate_to
 dopri5-rkc       None     True     dopri5.integrate_to, rkc.py's damping around steps
 semi-implicit    True     True     verlet.integrate_fixed, rkc.py's damping after steps
+imex             None     True     imex.integrate_imex, rkc.py's damping around steps
 ===============  =======  =======  ==================================================
+
+``imex`` has ``dopri5-rkc``'s switches; its stepper is chosen by one more, ``implicit``
+(:func:`implicit_switch`), which only :func:`advance` and :func:`start` take.
 
 Two more switches say which of the model a run uses. ``extended`` is True only in runs of the
 capture system's model beyond the paper's net (``Scenario.is_extended``): a free or prescribed
@@ -42,12 +46,15 @@ from ..rhs import rhs
 from ..threads import count_snaps
 from .common import record_sample, sample_rates
 from .dopri5 import initial_step, integrate_to
+from .imex import implicit_set, integrate_imex
 from .verlet import integrate_fixed
 
 DOPRI5 = 0
 DOPRI5_RKC = 1
 SEMI_IMPLICIT = 2
-METHODS = {"dopri5": DOPRI5, "dopri5-rkc": DOPRI5_RKC, "semi-implicit": SEMI_IMPLICIT}
+IMEX = 3
+METHODS = {"dopri5": DOPRI5, "dopri5-rkc": DOPRI5_RKC, "semi-implicit": SEMI_IMPLICIT,
+           "imex": IMEX}
 
 
 def switches(method: int, parallel: bool, extended: bool = False, shaped: bool = False) -> tuple:
@@ -64,14 +71,23 @@ def switches(method: int, parallel: bool, extended: bool = False, shaped: bool =
     def on(flag: bool):
         return True if flag else None
 
-    return (on(method == SEMI_IMPLICIT), on(method in (DOPRI5_RKC, SEMI_IMPLICIT)),
+    return (on(method == SEMI_IMPLICIT), on(method in (DOPRI5_RKC, SEMI_IMPLICIT, IMEX)),
             on(parallel), on(extended), on(shaped))
 
 
+def implicit_switch(method: int):
+    """The stepper switch ``implicit`` of the method code ``method``: True for ``imex`` (its
+    additive Runge-Kutta stepper), else None."""
+    if method not in METHODS.values():
+        raise ValueError(f"unknown method code {method}: one of {sorted(METHODS.values())}")
+    return True if method == IMEX else None
+
+
 @kernel
-def start(y, system, mem, work, st, fixed, split, parallel, extended, shaped):
+def start(y, system, mem, work, st, fixed, split, parallel, extended, shaped, implicit):
     """Evaluate the rates at ``(t0, y0)`` (``rhs.rhs`` with the method's switches), register
-    the contacts present at ``t0`` and pick the first step."""
+    the contacts present at ``t0``, make the implicit set of ``imex``'s first step
+    (``implicit`` not None) and pick the first step."""
     t = st.clock[CLOCK_TIME]
     if system.self_contact and not find_candidates(y, system, mem, work):
         st.fail[FAIL_TIME] = t
@@ -85,6 +101,8 @@ def start(y, system, mem, work, st, fixed, split, parallel, extended, shaped):
     if refresh:
         rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel, extended, shaped)
         st.counters[RHS_EVALUATIONS] += 1
+    if implicit is not None:
+        implicit_set(system, work, st.implicit_slots, st.implicit_law)
     if st.clock[CLOCK_STEP] <= 0.0:
         st.clock[CLOCK_STEP] = initial_step(t, y, st.k[0], system, mem, work, st,
                                             int(st.settings.norm), split, parallel, extended,
@@ -94,25 +112,29 @@ def start(y, system, mem, work, st, fixed, split, parallel, extended, shaped):
 
 @kernel(entry=True)
 def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, st, smp, fixed,
-            split, parallel, extended, shaped):
+            split, parallel, extended, shaped, implicit):
     """Integrate through ``stop_time[stop_index[0]:]``, recording samples at the stops flagged
     in ``stop_is_sample``; return a status code (``DONE``, ``BUFFER_FULL``, ``LOG_FULL``,
     ``PAUSED`` or a negative failure). ``begin``: first :func:`start` the integration at
     ``y`` (the first call of a run). ``system`` to ``smp``: references to the state tuples
-    (``refs.reference``). ``fixed``, ``split``, ``parallel``: the method's compile-time
-    switches (module docstring).
+    (``refs.reference``). ``fixed``, ``split``, ``parallel``, ``extended``, ``shaped`` and
+    ``implicit``: the method's compile-time switches (module docstring).
 
     The one entry of the compiled steppers (numba compiles a kernel again into every kernel
     that calls it, docs/notes.md, "Compile time")."""
     if begin:
-        status = start(y, system, mem, work, st, fixed, split, parallel, extended, shaped)
+        status = start(y, system, mem, work, st, fixed, split, parallel, extended, shaped,
+                       implicit)
         if status != DONE:
             return status
     capacity = smp.time.shape[0]
     while stop_index[0] < stop_time.shape[0]:
         if stop_is_sample[stop_index[0]] and smp.count[0] >= capacity:
             return BUFFER_FULL
-        if fixed is None:
+        if implicit is not None:
+            status = integrate_imex(stop_time[stop_index[0]], y, system, mem, work, st, smp,
+                                    split, parallel, extended, shaped)
+        elif fixed is None:
             status = integrate_to(stop_time[stop_index[0]], y, system, mem, work, st, smp,
                                   split, parallel, extended, shaped)
         else:
