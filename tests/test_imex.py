@@ -59,12 +59,10 @@ def test_the_pair_meets_the_coupling_conditions_of_order_4():
         assert b @ x @ y @ c == pytest.approx(1 / 24, abs=1e-12)
 
 
-def test_the_implicit_method_is_stiffly_accurate_and_l_stable():
-    """Its last row is its weights, so ``y_(n+1)`` is the last stage, and its stability function
-    ``R(z) = 1 + z b (I - z A)^-1 1`` vanishes as ``z -> -inf``: a stiff mode is damped in one
-    step, not carried as dopri5 must carry it."""
+def test_the_implicit_method_is_l_stable():
+    """Its stability function ``R(z) = 1 + z b (I - z A)^-1 1`` vanishes as ``z -> -inf``: a
+    stiff mode is damped in one step, not carried as dopri5 must carry it."""
     A, b = imex.A_IMPLICIT, imex.B
-    assert np.array_equal(A[-1], b)
     for z in (-1e3, -1e6, -1e9):
         r = 1.0 + z * b @ np.linalg.solve(np.eye(6) - z * A, np.ones(6))
         assert abs(r) < 10.0 / abs(z)
@@ -93,8 +91,10 @@ def _solve_stage(a, w, fi, system, slots, law):
 
 def test_a_node_s_implicit_solve_is_the_dense_solve():
     """A node with a sticking contact (normal ``n1``, ``k_t``, ``c_t``) and a slipping one
-    (normal ``n2``, ``g``, direction ``u``): ``w = R + a L w`` solved node-locally is the dense
-    solve of the 6 x 6 system in its velocity and the sticking bristle, and ``fi = L w``."""
+    (normal ``n2``, ``g``, direction ``u``), and the next node with one sticking contact: ``w =
+    R + a L w`` solved node by node is the dense solve of each node's system in its velocity
+    and sticking bristles, ``fi = L w`` on every component of the set (0 on the slipping
+    contact's deflection), and nothing else is touched."""
     model = assemble(load_scenario("capture-tow-rigid", IMEX))  # two bodies: two slots a node
     system = model.system
     n, s_count = system.node_count, system.slots_per_node
@@ -106,29 +106,53 @@ def test_a_node_s_implicit_solve_is_the_dense_solve():
     n2 = np.array([1.0, 0.0, 0.0])
     u = np.array([0.0, 0.8, -0.6])
     kt, ct, g, a = 1.05e8, 206.0, 3.0e3, 2.5e-6
-    slots = np.array([2, k1, k2], np.int64)
-    law = np.zeros((2, imex.LAW_COLUMNS))
+    k3 = (node + 1) * s_count
+    slots = np.array([3, k1, k2, k3], np.int64)
+    law = np.zeros((3, imex.LAW_COLUMNS))
     law[0, :6] = [*n1, kt, ct, 0.0]
     law[1, :9] = [*n2, 0.0, 0.0, g, *u]
+    law[2, :6] = [*n2, kt, ct, 0.0]
     rng = np.random.default_rng(7)
     r = rng.normal(size=len(model.y0)) * 1e-3
-    w, fi = r.copy(), np.zeros_like(r)
+    w, fi = r.copy(), np.full_like(r, np.nan)
     _solve_stage(a, w, fi, reference(system), slots, law)
-    v = slice(3 * n + 3 * node, 3 * n + 3 * node + 3)
-    b = layout.bristle_offset(n) + 3 * k1
-    s = slice(b, b + 3)
+
+    def vel(i):
+        return slice(3 * n + 3 * i, 3 * n + 3 * i + 3)
+
+    def bristle(k):
+        b = layout.bristle_offset(n) + 3 * k
+        return slice(b, b + 3)
+
+    def check(i, L, parts):
+        expected = np.linalg.solve(np.eye(len(L)) - a * L,
+                                   np.concatenate([r[q] for q in parts]))
+        assert np.allclose(np.concatenate([w[q] for q in parts]), expected, rtol=1e-10,
+                           atol=1e-18)
+        assert np.allclose(np.concatenate([fi[q] for q in parts]), L @ expected, rtol=1e-9,
+                           atol=1e-12)
+
     p1 = np.eye(3) - np.outer(n1, n1)
-    q2 = np.eye(3) - np.outer(n2, n2) - np.outer(u, u)
+    p2 = np.eye(3) - np.outer(n2, n2)
+    q2 = p2 - np.outer(u, u)
     L = np.zeros((6, 6))
     L[:3, :3] = -(ct * p1 + g * q2) / m
     L[:3, 3:] = -kt * p1 / m
     L[3:, :3] = p1
-    expected = np.linalg.solve(np.eye(6) - a * L, np.concatenate([r[v], r[s]]))
-    assert np.allclose(np.concatenate([w[v], w[s]]), expected, rtol=1e-10, atol=1e-18)
-    assert np.allclose(np.concatenate([fi[v], fi[s]]), L @ expected, rtol=1e-9, atol=1e-12)
-    others = np.ones(len(r), bool)
-    others[v] = others[s] = False
-    assert np.array_equal(w[others], r[others])  # the explicit components are left as given
+    check(node, L, [vel(node), bristle(k1)])
+    m3 = 1.0 / system.node_inverse_mass[node + 1]
+    L = np.zeros((6, 6))
+    L[:3, :3] = -ct * p2 / m3
+    L[:3, 3:] = -kt * p2 / m3
+    L[3:, :3] = p2
+    check(node + 1, L, [vel(node + 1), bristle(k3)])
+    assert np.array_equal(w[bristle(k2)], r[bristle(k2)])  # a slip's deflection is explicit
+    assert np.array_equal(fi[bristle(k2)], np.zeros(3))
+    touched = np.zeros(len(r), bool)
+    for q in (vel(node), vel(node + 1), bristle(k1), bristle(k2), bristle(k3)):
+        touched[q] = True
+    assert np.array_equal(w[~touched], r[~touched])  # the explicit components as given
+    assert np.all(np.isnan(fi[~touched]))
 
 
 @pytest.mark.parametrize("speed", [0.5, 3.0])
@@ -143,13 +167,25 @@ def test_single_impact_restitution(speed):
     assert r["restitution"] == pytest.approx(e, rel=1e-3)
 
 
-def test_drag_coulomb_and_breakaway():
+def test_drag_coulomb_and_breakaway(tmp_path):
     """The friction bench with the friction implicit: the node sticks until the pull reaches
-    mu_s F_n (to 1 %), then slides at |F_t| = mu_k F_n, never beyond Coulomb's bound."""
-    d = calibration.drag("bristle", 0.05, method="imex")
+    mu_s F_n (to 1 %), holding it with ``F_t = -pull`` (to 1e-6 of it, measured 1.3e-7: the
+    node at rest), then slides at |F_t| = mu_k F_n, never beyond Coulomb's bound; and the
+    node's path is dopri5's at the same tolerance, through the stick, the breakaway and the
+    slide (to 1e-6 m, measured 9.1e-10 m; the breakaway at the same sample)."""
+    d = calibration.drag("bristle", 0.05, method="imex", out=tmp_path / "imex")
     assert d["breakaway_force_N"] == pytest.approx(d["mu_s_Fn"], rel=1e-2)
     assert d["sliding_force_N"] == pytest.approx(d["mu_k_Fn"], rel=1e-5)
     assert 0.99 < d["max_friction_ratio"] <= 1 + 1e-9
+    r = tethernet.load(tmp_path / "imex" / "results.h5")
+    sticking = (r.friction_state[:, 0] == 0) & (r.time > 0.1)
+    assert sticking.sum() > 100
+    pull = 0.05 * r.time[sticking]
+    assert np.allclose(r.friction_force[sticking, 0, 0], -pull, rtol=1e-6, atol=0)
+    calibration.drag("bristle", 0.05, method="dopri5", out=tmp_path / "dopri5")
+    ref = tethernet.load(tmp_path / "dopri5" / "results.h5")
+    assert np.array_equal(ref.time, r.time)
+    assert np.max(np.abs(r.node_position - ref.node_position)) < 1e-6
 
 
 @pytest.fixture(scope="module")

@@ -39,13 +39,14 @@ class Settings(NamedTuple):
 
 
 class Stepper(NamedTuple):
-    k: np.ndarray          # (7, n) stages (the semi-implicit stepper: rows 0, 1 the rates)
+    k: np.ndarray          # (7, n) stages (the semi-implicit stepper: rows 0, 1 the rates;
+    #                        imex: (imex.RATE_ROWS, n))
     y_new: np.ndarray      # (n,)
     y_tmp: np.ndarray      # (n,)
     err: np.ndarray        # (n,) error estimate
     atol: np.ndarray       # (n,) per-component absolute tolerance
     settings: Settings
-    clock: np.ndarray      # (3,) layout.CLOCK_*
+    clock: np.ndarray      # (4,) layout.CLOCK_*
     counters: np.ndarray   # (COUNTER_COUNT,) int64, layout.ACCEPTED..
     pause_at: np.ndarray   # (1,) int64: return PAUSED once counters[ACCEPTED] reaches it
     fail: np.ndarray       # (4,) layout.FAIL_*

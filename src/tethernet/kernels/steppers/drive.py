@@ -20,7 +20,7 @@ imex             None     True     imex.integrate_imex, rkc.py's damping around 
 ===============  =======  =======  ==================================================
 
 ``imex`` has ``dopri5-rkc``'s switches; its stepper is chosen by one more, ``implicit``
-(:func:`implicit_switch`), which only :func:`advance` and :func:`start` take.
+(:func:`implicit_switch`), which only :func:`advance` takes.
 
 Two more switches say which of the model a run uses. ``extended`` is True only in runs of the
 capture system's model beyond the paper's net (``Scenario.is_extended``): a free or prescribed
@@ -46,7 +46,7 @@ from ..rhs import rhs
 from ..threads import count_snaps
 from .common import record_sample, sample_rates
 from .dopri5 import initial_step, integrate_to
-from .imex import implicit_set, integrate_imex
+from .imex import integrate_imex
 from .verlet import integrate_fixed
 
 DOPRI5 = 0
@@ -84,10 +84,9 @@ def implicit_switch(method: int):
 
 
 @kernel
-def start(y, system, mem, work, st, fixed, split, parallel, extended, shaped, implicit):
+def start(y, system, mem, work, st, fixed, split, parallel, extended, shaped):
     """Evaluate the rates at ``(t0, y0)`` (``rhs.rhs`` with the method's switches), register
-    the contacts present at ``t0``, make the implicit set of ``imex``'s first step
-    (``implicit`` not None) and pick the first step."""
+    the contacts present at ``t0`` and pick the first step."""
     t = st.clock[CLOCK_TIME]
     if system.self_contact and not find_candidates(y, system, mem, work):
         st.fail[FAIL_TIME] = t
@@ -101,8 +100,6 @@ def start(y, system, mem, work, st, fixed, split, parallel, extended, shaped, im
     if refresh:
         rhs(t, y, st.k[0], system, mem, work, fixed, split, parallel, extended, shaped)
         st.counters[RHS_EVALUATIONS] += 1
-    if implicit is not None:
-        implicit_set(system, work, st.implicit_slots, st.implicit_law)
     if st.clock[CLOCK_STEP] <= 0.0:
         st.clock[CLOCK_STEP] = initial_step(t, y, st.k[0], system, mem, work, st,
                                             int(st.settings.norm), split, parallel, extended,
@@ -123,8 +120,7 @@ def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, 
     The one entry of the compiled steppers (numba compiles a kernel again into every kernel
     that calls it, docs/notes.md, "Compile time")."""
     if begin:
-        status = start(y, system, mem, work, st, fixed, split, parallel, extended, shaped,
-                       implicit)
+        status = start(y, system, mem, work, st, fixed, split, parallel, extended, shaped)
         if status != DONE:
             return status
     capacity = smp.time.shape[0]

@@ -25,7 +25,8 @@ stages' rates are the full right-hand side (``rhs.rhs``, dopri5's), so
 
     y_(n+1) = y_n + h sum_i b_i f(z_i),   error  h sum_i (b_i - b^_i) f(z_i).
 
-(``y_n`` is the state after the damping's first half-step.) The error is filtered by ``(I -
+(``y_n`` is the state after the damping's first half-step, where the rates that classify the
+contacts are evaluated anyway.) The error is filtered by ``(I -
 h gamma L)^-1`` on the implicit set, so that a stiff component's estimate is damped as the
 method damps it. The step follows the error as dopri5's does, with exponent 1/4 (the
 embedded order 3) and a proportional-integral memory of the last accepted step's error
@@ -107,7 +108,8 @@ def implicit_set(system, work, slots, law):
     each contact slot with friction on a fixed body, of a node that forces move (inverse mass
     not 0), into ``slots[1:]`` (``slots[0]`` the count, a node's slots consecutive) with its
     law in ``law``: normal ``n``; sticking, ``k_t, c_t`` (``laws.tangential_law``) and ``g =
-    0``; slipping with ``|v_t| > 0``, ``g = mu F_n / |v_t|`` and ``u = v_t / |v_t|``."""
+    0``; slipping with ``|v_t| > 0`` and ``mu F_n > 0``, ``g = mu F_n / |v_t|`` and ``u = v_t /
+    |v_t|`` (so ``g = 0`` tells a sticking contact)."""
     count = 0
     if system.friction_model != FRICTION_NONE:
         n = system.node_count
@@ -140,7 +142,7 @@ def implicit_set(system, work, slots, law):
             else:
                 vx, vy, vz = work.slot_vt[k, 0], work.slot_vt[k, 1], work.slot_vt[k, 2]
                 vt = math.sqrt(vx * vx + vy * vy + vz * vz)
-                if vt == 0.0:
+                if vt == 0.0 or work.slot_mufn[k] == 0.0:  # no slip, or no force to turn
                     continue
                 row[3] = 0.0
                 row[4] = 0.0
@@ -279,10 +281,10 @@ def add_implicit(coefficient, fi, w, system, slots):
 @kernel
 def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, extended, shaped):
     """Take accepted steps of the ARK pair until ``t == target`` (module docstring); returns a
-    status code, ``PAUSED`` as dopri5's ``integrate_to`` (``split``: the damping's sub-flow
-    around each step, rkc.py). ``st.k`` holds the rates (:data:`RATE_ROWS`);
+    status code, ``PAUSED`` as dopri5's ``integrate_to`` (``split``, always on: the damping's
+    sub-flow around each step, rkc.py). ``st.k`` holds the rates (:data:`RATE_ROWS`);
     ``st.implicit_slots`` and ``st.implicit_law`` the implicit set (:func:`implicit_set`,
-    made after each accepted step and at the start, steppers/drive.py)."""
+    made at each step's start from the rates there)."""
     n_state = y.shape[0]
     n = system.node_count
     rtol = st.settings.rtol
@@ -304,15 +306,15 @@ def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, exten
         h, t_new, landing = land(
             t, bounded_step(clock[CLOCK_STEP], y, system, st.settings, extended), target)
         a = h * GAMMA
-        base = y
-        if split is not None:
-            # Strang splitting of the threads' damping, as dopri5-rkc's (rkc.py)
-            base = st.base
-            for c in range(n_state):
-                base[c] = y[c]
-            damp_state(0.0, 0.5 * h, 0.0, base, system, st, parallel)
-            rhs(t, base, k[0], system, mem, work, None, split, parallel, extended, shaped)
-            st.counters[RHS_EVALUATIONS] += 1
+        # Strang splitting of the threads' damping, as dopri5-rkc's (rkc.py): its first
+        # half-step, then the rates at the step's start y_n and the implicit set from them
+        base = st.base
+        for c in range(n_state):
+            base[c] = y[c]
+        damp_state(0.0, 0.5 * h, 0.0, base, system, st, parallel)
+        rhs(t, base, k[0], system, mem, work, None, split, parallel, extended, shaped)
+        st.counters[RHS_EVALUATIONS] += 1
+        implicit_set(system, work, slots, law)
         # a step that lands on a stop takes its last stage (c = 1) just before it, as dopri5's
         last = np.nextafter(t_new, -np.inf) if landing else t + h
         for s in range(1, STAGES):
@@ -366,8 +368,7 @@ def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, exten
                     continue
             clock[CLOCK_PREVIOUS] = t
             clock[CLOCK_TIME] = t_new
-            if split is not None:
-                damp_state(0.5 * h, 0.0, h, y_new, system, st, parallel)
+            damp_state(0.5 * h, 0.0, h, y_new, system, st, parallel)
             for c in range(n_state):
                 y[c] = y_new[c]
                 k[0, c] = k[STAGES, c]
@@ -376,11 +377,11 @@ def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, exten
                                      parallel, extended, shaped)
             if status != OK:
                 return status
-            implicit_set(system, work, slots, law)
             pause = step_done(y, system, work, st, smp)
             factor = 10.0 if e == 0.0 else min(10.0, max(0.2, 0.9 * e ** (
                 ERROR_EXPONENT + 0.75 * CONTROL_BETA) * clock[CLOCK_ERROR] ** CONTROL_BETA))
-            clock[CLOCK_ERROR] = max(e, 1e-4)
+            if not landing:  # a step cut short to land on a stop says little of the next
+                clock[CLOCK_ERROR] = max(e, 1e-4)
             if rejected_last:
                 factor = min(factor, 1.0)
             if not landing or h * factor > clock[CLOCK_STEP]:
