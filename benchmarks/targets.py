@@ -165,8 +165,8 @@ def main(argv=None) -> int:
         for case in args.cases:
             scenario, overrides, _ = CASES[case]
             for m in methods:
-                settings, fraction = METHODS[m]
-                if fraction is not None or settings["integrator.method"] == "semi-implicit":
+                settings = METHODS[m][0]
+                if settings["integrator.method"] == "semi-implicit":  # no atol to move
                     continue
                 d = draws(scenario, {**overrides, **settings}, args.draws)
                 closures = ", ".join(f"{c:.4f}" for c in d["closures"])
