@@ -16,8 +16,9 @@ from scipy.optimize import brentq
 import tethernet
 from tethernet import calibration
 from tethernet.kernels import kernel, layout
+from tethernet.drivers import buffers
 from tethernet.kernels.refs import reference
-from tethernet.kernels.steppers import imex
+from tethernet.kernels.steppers import drive, imex
 from tethernet.kernels.steppers.imex import solve_stage
 from tethernet.model.scenario import load_scenario
 from tethernet.model.system import assemble
@@ -224,3 +225,45 @@ def test_capture_first_contact_energy_and_coulomb(tmp_path):
     assert touching.any() and (r.friction_state == 0).any() and (r.friction_state == 1).any()
     ft = np.linalg.norm(r.friction_force, axis=2)
     assert np.all(ft[touching] <= r.friction_limit[touching] * (1 + 1e-9))
+
+
+def _drive_capture(until: float, fresh_starts: bool) -> tuple:
+    """The paper's capture to ``until`` through ``drive.advance``, pausing after every
+    accepted step where ``fresh_starts``, and then marking the next step's start as not made
+    (``clock[CLOCK_PLANNED] = 0``), so that every step makes it anew from ``y``."""
+    model = assemble(load_scenario("capture", {**IMEX, "duration": until}))
+    mem, work = buffers.new_memory_and_work(model)
+    st, smp, y = buffers.new_stepper(model), buffers.new_samples(model, 1), model.y0.copy()
+    switches = buffers.model_switches(model)
+    stop, no_sample, index = np.zeros(1), np.zeros(1, bool), np.zeros(1, np.int64)
+    refs = tuple(map(reference, (model.system, mem, work, st, smp)))
+    implicit = drive.implicit_switch(drive.IMEX)
+    drive.advance(True, stop, no_sample, index, y, *refs, *switches, implicit)
+    stop[0] = until
+    while True:
+        index[0] = 0
+        st.pause_at[0] = st.counters[layout.ACCEPTED] + 1 if fresh_starts else 2 ** 62
+        status = drive.advance(False, stop, no_sample, index, y, *refs, *switches, implicit)
+        mem.log_count[0] = 0
+        if fresh_starts:
+            st.clock[layout.CLOCK_PLANNED] = 0.0
+        if status == layout.DONE:
+            return y, st.counters.copy()
+        assert status in (layout.PAUSED, layout.LOG_FULL), status
+
+
+def test_merged_damping_half_steps_change_nothing_but_the_cost():
+    """A step's start ``D(h/2 + h_next/2) y_new`` made at the end of the step before (the
+    damping's half-steps merged, imex.py) is the one the step would make from ``y`` itself:
+    the capture to 1.9 s (the deployment's snaps, the first impacts, rejected steps) every
+    step made anew gives the same steps, snaps and state, bit for bit, at one more damping
+    call and right-hand side a step."""
+    y_merged, merged = _drive_capture(1.9, False)
+    y_fresh, fresh = _drive_capture(1.9, True)
+    for counter in (layout.ACCEPTED, layout.REJECTED, layout.ONSET_RETRIES,
+                    layout.THREAD_SNAPS):
+        assert fresh[counter] == merged[counter]
+    assert merged[layout.REJECTED] > 0 and merged[layout.THREAD_SNAPS] > 0
+    np.testing.assert_array_equal(y_fresh, y_merged)
+    extra = fresh[layout.RHS_EVALUATIONS] - merged[layout.RHS_EVALUATIONS]
+    assert extra == fresh[layout.ACCEPTED] - 1  # all but the first step's start, made anyway

@@ -77,11 +77,12 @@ def new_stepper(model: Model) -> Stepper:
     split = model_switches(model)[1]
     damp = new_damping(*((model.system.node_count, model.net.thread_count,
                           len(model.system.thread_class)) if split else (0, 0, 0)))
-    base = n if s.method in ("dopri5-rkc", "imex") else 0
+    imex = s.method == "imex"
+    base = n if s.method == "dopri5-rkc" or imex else 0
     # imex's implicit set: at most every contact slot
-    slots = model.node_count * model.system.slots_per_node if s.method == "imex" else 0
-    clock = np.array([0.0, h, 0.0, 1.0])
-    rates = RATE_ROWS if s.method == "imex" else 7
+    slots = model.node_count * model.system.slots_per_node if imex else 0
+    clock = np.array([0.0, h, 0.0, 1.0, 0.0, 0.0])  # layout.CLOCK_*
+    rates = RATE_ROWS if imex else 7
     return Stepper(k=np.zeros((rates, n)), y_new=np.zeros(n), y_tmp=np.zeros(n), err=np.zeros(n),
                    atol=model.atol.copy(), settings=settings, clock=clock,
                    counters=np.zeros(layout.COUNTER_COUNT, np.int64),

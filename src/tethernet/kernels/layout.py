@@ -59,6 +59,8 @@ CLOCK_TIME = 0       # t of the last accepted step, s
 CLOCK_STEP = 1       # the next step to try, s
 CLOCK_PREVIOUS = 2   # t of the accepted step before it, s
 CLOCK_ERROR = 3      # the scaled error of the last accepted step (imex's step control)
+CLOCK_TAIL = 4       # imex: the damping half-step that y still owes, s (0 at a stop)
+CLOCK_PLANNED = 5    # imex: the step that Stepper.base and k[0] were made for, s (0: none)
 
 # --- Stepper.fail: where and why an integration stopped (NaN time while it has not)
 FAIL_TIME = 0        # s

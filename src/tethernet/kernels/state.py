@@ -243,6 +243,8 @@ class Damping(NamedTuple):
     inv_mass: np.ndarray        # (N, 3) 1 / m by the sub-flow's numbering, once per component
     part_rho: np.ndarray        # (PARTS,) the bound of the spectral radius on each part
     start_stretch: np.ndarray   # (P,) every thread's stretch at the start of the step
+    step_stretch: np.ndarray    # (2, P) imex: the stretch at the accepted step before the
+    #                             state's time (row 0) and at the state's time (row 1)
 
 
 def net_parts(node_count: int, thread_i: np.ndarray, thread_j: np.ndarray) -> dict:
@@ -274,7 +276,8 @@ def new_damping(node_count: int, thread_count: int, row_count: int) -> Damping:
         taut=z(p, np.int8), rows=z((b, 5)), row_nodes=z((b, 2), np.uint32),
         row_thread=z(b, np.uint32), class_end=z(2 * NET_PARTS, np.int64),
         node=z(n, np.uint32), place=z(n, np.int64), node_count=z(NET_PARTS, np.int64),
-        inv_mass=z((n, 3)), part_rho=z(NET_PARTS), start_stretch=z(p))
+        inv_mass=z((n, 3)), part_rho=z(NET_PARTS), start_stretch=z(p),
+        step_stretch=z((2, p)))
 
 
 def new_memory(node_count: int, slots_per_node: int, pair_capacity: int,

@@ -2,7 +2,8 @@
 "imex"`` (docs/integrators.md, "imex"): Kennedy and Carpenter's ARK4(3)6L[2]SA pair (Appl.
 Numer. Math. 44, 2003), an explicit and an L-stable, stiffly accurate singly diagonally implicit
 Runge-Kutta method of order 4 that share their weights, with an embedded method of order 3;
-the threads' damping is dopri5-rkc's Strang-split sub-flow around each step (rkc.py).
+the threads' damping is dopri5-rkc's Strang-split sub-flow around each step (rkc.py), the
+half-steps of consecutive steps merged into one call (:func:`integrate_imex`).
 
 What holds dopri5's step in a capture is friction, one node at a time: a sticking contact's
 bristle (``k_b = 1.05e8 N/m`` on a node of grams, about 1e5 rad/s), and above all a contact
@@ -25,15 +26,15 @@ stages' rates are the full right-hand side (``rhs.rhs``, dopri5's), so
 
     y_(n+1) = y_n + h sum_i b_i f(z_i),   error  h sum_i (b_i - b^_i) f(z_i).
 
-(``y_n`` is the state after the damping's first half-step, where the rates that classify the
-contacts are evaluated anyway.) The error is filtered by ``(I -
-h gamma L)^-1`` on the implicit set, so that a stiff component's estimate is damped as the
+(``y_n`` is the state after the damping's half-steps, where the rates that classify the
+contacts are evaluated anyway.) The error is filtered by ``(I - h gamma L)^-1`` on the
+implicit set, so that a stiff component's estimate is damped as the
 method damps it. The step follows the error as dopri5's does, with exponent 1/4 (the
 embedded order 3) and a proportional-integral memory of the last accepted step's error
 (:data:`CONTROL_BETA`), within the same displacement bound; a contact that begins in a step is
-located on the cubic Hermite interpolant of ``y_n, f(y_n), y_(n+1), f(y_(n+1))``
-(:data:`HERMITE`) and the step redone to end there. Where a contact switches between sticking and slipping or ends inside a step, ``L``
-no longer fits and the explicit rest is stiff: the error estimate rejects the step, and the
+located on the cubic Hermite interpolant of ``y_n``, ``f(y_n)``, the step's end and the rates
+at the next step's start (:data:`HERMITE`) and the step redone to end there. Where a contact
+switches between sticking and slipping or ends inside a step, ``L`` no longer fits and the explicit rest is stiff: the error estimate rejects the step, and the
 step shrinks to the switch as dopri5's does. Contacts with a free or prescribed body stay
 explicit: with them in the set (the body's velocity and the friction's reaction on it in
 ``f_E``) more steps were rejected, not fewer (docs/notes.md).
@@ -45,10 +46,11 @@ import numpy as np
 
 from .. import kernel
 from ..bodies import FIXED
-from ..layout import (ACCEPTED, CLOCK_ERROR, CLOCK_PREVIOUS, CLOCK_STEP, CLOCK_TIME, DONE,
-                      FAIL_OTHER, FAIL_TIME, FAIL_VALUE, FAIL_WHERE, LOG_FULL, NOT_FINITE, OK,
+from ..layout import (ACCEPTED, CLOCK_ERROR, CLOCK_PLANNED, CLOCK_PREVIOUS, CLOCK_STEP,
+                      CLOCK_TAIL, CLOCK_TIME, DONE, ENERGY_THREAD_DISSIPATED, FAIL_OTHER,
+                      FAIL_TIME, FAIL_VALUE, FAIL_WHERE, LOG_FULL, NOT_FINITE, OK,
                       ONSET_RETRIES, PAUSED, REJECTED, RHS_EVALUATIONS, SCALAR_NEW_RATIO,
-                      STEP_COLLAPSE, bristle_offset)
+                      STEP_COLLAPSE, bristle_offset, energy_offset, velocity_offset)
 from ..laws import FRICTION_NONE, tangential_law
 from ..rhs import rhs
 from .common import bounded_step, land, log_full, settle_contacts, step_done
@@ -91,7 +93,8 @@ CONTROL_BETA = 0.08
 RATE_ROWS = 2 * STAGES - 1
 # the cubic Hermite interpolant y(t + theta h) = y_n + h sum_s k_s (HERMITE_s . [theta ..
 # theta^4]) with k_s the stages' rates (k_0 = f(y_n), sum_s b_s k_s = D = (y_(n+1) - y_n) / h)
-# and k_STAGES = f(y_(n+1)): theta f_n + theta^2 (3 D - 2 f_n - f_(n+1)) + theta^3 (f_n +
+# and k_STAGES the rates at the step's end (integrate_imex: at the next step's start, the
+# damping between the steps applied): theta f_n + theta^2 (3 D - 2 f_n - f_(n+1)) + theta^3 (f_n +
 # f_(n+1) - 2 D)
 HERMITE = np.zeros((STAGES + 1, 4))
 HERMITE[:STAGES, 1] = 3.0 * B
@@ -156,13 +159,15 @@ def implicit_set(system, work, slots, law):
 
 
 @kernel(inline="always")
-def _node_end(slots, q, s_count):
-    """The end of the run of the implicit set's entries from ``q`` that share its node."""
+def _node_run(slots, q, s_count, n):
+    """The run of the implicit set's entries from ``q`` that share its node: ``(end, i, v)``,
+    the run's end, the node and the offset of its velocity in the state."""
     count = slots[0]
+    i = slots[q + 1] // s_count
     end = q + 1
-    while end < count and slots[end + 1] // s_count == slots[q + 1] // s_count:
+    while end < count and slots[end + 1] // s_count == i:
         end += 1
-    return end
+    return end, i, velocity_offset(n) + 3 * i
 
 
 @kernel
@@ -183,10 +188,8 @@ def solve_stage(a, w, fi, system, slots, law):
     count = slots[0]
     q = 0
     while q < count:
-        end = _node_end(slots, q, s_count)
-        i = slots[q + 1] // s_count
+        end, i, v = _node_run(slots, q, s_count, n)
         inv_m = system.node_inverse_mass[i]
-        v = 3 * n + 3 * i
         m00, m01, m02, m11, m12, m22 = 1.0, 0.0, 0.0, 1.0, 0.0, 1.0
         r0, r1, r2 = w[v], w[v + 1], w[v + 2]
         for p in range(q, end):
@@ -267,8 +270,7 @@ def add_implicit(coefficient, fi, w, system, slots):
     count = slots[0]
     q = 0
     while q < count:
-        end = _node_end(slots, q, s_count)
-        v = 3 * n + 3 * (slots[q + 1] // s_count)
+        end, _, v = _node_run(slots, q, s_count, n)
         for c in range(3):
             w[v + c] += coefficient * fi[v + c]
         for p in range(q, end):
@@ -279,12 +281,74 @@ def add_implicit(coefficient, fi, w, system, slots):
 
 
 @kernel
+def start_step(t, h, y, system, mem, work, st, split, parallel, extended, shaped):
+    """The start ``y_n`` of a step ``h`` from ``(t, y)``: ``st.base = D(tail + h/2) y`` (the
+    damping's half-step that ``y`` still owes, ``clock[CLOCK_TAIL]``, and the step's own first
+    half, in one call of the sub-flow: rkc.py), the rates there into ``st.k[0]`` and the
+    implicit set from them (:func:`implicit_set`). The threads' stretch at the accepted step
+    before ``y``'s is put back first (``damp.step_stretch[0]``), so that a step tried again
+    finds the tail's snaps as its first try did."""
+    tail = st.clock[CLOCK_TAIL]
+    stretch = st.damp.start_stretch
+    for p in range(stretch.shape[0]):
+        stretch[p] = st.damp.step_stretch[0, p]
+    base = st.base
+    for c in range(y.shape[0]):
+        base[c] = y[c]
+    damp_state(tail, 0.5 * h, 2.0 * tail, base, system, st, parallel)
+    rhs(t, base, st.k[0], system, mem, work, None, split, parallel, extended, shaped)
+    st.counters[RHS_EVALUATIONS] += 1
+    implicit_set(system, work, st.implicit_slots, st.implicit_law)
+    st.clock[CLOCK_PLANNED] = h
+
+
+@kernel
+def end_step(t_new, h, h_next, y_new, z, system, mem, work, st, split, parallel, extended,
+             shaped):
+    """The end of a step ``h`` at ``(t_new, y_new)``: ``z = D(h/2 + h_next/2) y_new``, the
+    damping's second half-step and, unless the step ends on a stop (``h_next = 0``), the next
+    step's first, in one call; the rates at ``z`` into ``st.k[STAGES]``. The threads' stretch
+    at the step's start is kept first (``damp.step_stretch[1]``), the call overwriting it."""
+    stretch = st.damp.start_stretch
+    for p in range(stretch.shape[0]):
+        st.damp.step_stretch[1, p] = stretch[p]
+    for c in range(y_new.shape[0]):
+        z[c] = y_new[c]
+    damp_state(0.5 * h, 0.5 * h_next, h, z, system, st, parallel)
+    rhs(t_new, z, st.k[STAGES], system, mem, work, None, split, parallel, extended, shaped)
+    st.counters[RHS_EVALUATIONS] += 1
+
+
+@kernel(inline="always")
+def _owing_tail(y, y_new, z, system):
+    """``y = z`` but for what the damping changed, the node velocities and the threads'
+    dissipated energy, which are ``y_new``'s: the state at the step's end that still owes the
+    damping's tail, with the contact memory's changes to ``z`` (the bristles' resets, the
+    energy they book, the bodies' quaternions) carried over."""
+    n = system.node_count
+    dissipated = energy_offset(n, system.slots_per_node) + ENERGY_THREAD_DISSIPATED
+    for c in range(y.shape[0]):
+        y[c] = z[c]
+    for c in range(velocity_offset(n), bristle_offset(n)):
+        y[c] = y_new[c]
+    y[dissipated] = y_new[dissipated]
+
+
+@kernel
 def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, extended, shaped):
     """Take accepted steps of the ARK pair until ``t == target`` (module docstring); returns a
     status code, ``PAUSED`` as dopri5's ``integrate_to`` (``split``, always on: the damping's
-    sub-flow around each step, rkc.py). ``st.k`` holds the rates (:data:`RATE_ROWS`);
-    ``st.implicit_slots`` and ``st.implicit_law`` the implicit set (:func:`implicit_set`,
-    made at each step's start from the rates there)."""
+    sub-flow, rkc.py). ``st.k`` holds the rates (:data:`RATE_ROWS`); ``st.implicit_slots``
+    and ``st.implicit_law`` the implicit set (:func:`implicit_set`, made at each step's start
+    from the rates there).
+
+    The damping's half-steps of consecutive steps are one call of the sub-flow (Strang's
+    splitting with its halves merged): between stops ``y`` is the explicit flow's end, owing
+    the damping's tail ``h/2`` (``clock[CLOCK_TAIL]``), and the next step's start ``D(h/2 +
+    h_next/2) y``, with its rates, is made at the end of the step before, where they are also
+    what the contact memory and the onset test read. A step that ends on a stop takes the
+    tail alone, so that ``y`` is the state there. A step tried again with another length makes
+    its start anew (:func:`start_step`)."""
     n_state = y.shape[0]
     n = system.node_count
     rtol = st.settings.rtol
@@ -297,6 +361,7 @@ def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, exten
     clock = st.clock
     slots = st.implicit_slots
     law = st.implicit_law
+    base = st.base
     retries = 0
     rejected_last = False
     while clock[CLOCK_TIME] < target:
@@ -306,15 +371,8 @@ def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, exten
         h, t_new, landing = land(
             t, bounded_step(clock[CLOCK_STEP], y, system, st.settings, extended), target)
         a = h * GAMMA
-        # Strang splitting of the threads' damping, as dopri5-rkc's (rkc.py): its first
-        # half-step, then the rates at the step's start y_n and the implicit set from them
-        base = st.base
-        for c in range(n_state):
-            base[c] = y[c]
-        damp_state(0.0, 0.5 * h, 0.0, base, system, st, parallel)
-        rhs(t, base, k[0], system, mem, work, None, split, parallel, extended, shaped)
-        st.counters[RHS_EVALUATIONS] += 1
-        implicit_set(system, work, slots, law)
+        if h != clock[CLOCK_PLANNED]:
+            start_step(t, h, y, system, mem, work, st, split, parallel, extended, shaped)
         # a step that lands on a stop takes its last stage (c = 1) just before it, as dopri5's
         last = np.nextafter(t_new, -np.inf) if landing else t + h
         for s in range(1, STAGES):
@@ -355,35 +413,53 @@ def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, exten
         solve_stage(a, err, z, system, slots, law)
         e = error_norm(err, base, y_new, st.atol, rtol, norm)
         if e <= 1.0:
-            rhs(t_new, y_new, k[STAGES], system, mem, work, None, split, parallel, extended,
-                shaped)
-            st.counters[RHS_EVALUATIONS] += 1
+            factor = 10.0 if e == 0.0 else min(10.0, max(0.2, 0.9 * e ** (
+                ERROR_EXPONENT + 0.75 * CONTROL_BETA) * clock[CLOCK_ERROR] ** CONTROL_BETA))
+            if rejected_last:
+                factor = min(factor, 1.0)
+            # the next step as the loop's head will take it (the tail alone before a stop)
+            h_next = 0.0 if landing else land(t_new, bounded_step(
+                h * factor, y_new, system, st.settings, extended), target)[0]
+            end_step(t_new, h, h_next, y_new, z, system, mem, work, st, split, parallel,
+                     extended, shaped)
             if work.scalars[SCALAR_NEW_RATIO] > system.onset_tolerance and \
                     retries < MAX_ONSET_RETRIES:
+                # the interpolant's end slope is the rates at z: the velocities after the
+                # damping between the steps, to the onset's tolerance, which the retry tests
                 theta = locate_onset(t, base, k, h, system, work, extended, shaped, HERMITE)
                 if 0.0 < theta < 1.0 and theta * h > min_step:
                     clock[CLOCK_STEP] = theta * h
+                    clock[CLOCK_PLANNED] = 0.0
                     retries += 1
                     st.counters[ONSET_RETRIES] += 1
                     continue
             clock[CLOCK_PREVIOUS] = t
             clock[CLOCK_TIME] = t_new
-            damp_state(0.5 * h, 0.0, h, y_new, system, st, parallel)
             for c in range(n_state):
-                y[c] = y_new[c]
                 k[0, c] = k[STAGES, c]
+            for p in range(st.damp.start_stretch.shape[0]):
+                st.damp.step_stretch[0, p] = st.damp.step_stretch[1, p]
             st.counters[ACCEPTED] += 1
-            status = settle_contacts(t_new, t, y, k[0], system, mem, work, st, None, split,
+            # the contact memory at z, where the rates were evaluated: the next step's start
+            status = settle_contacts(t_new, t, z, k[0], system, mem, work, st, None, split,
                                      parallel, extended, shaped)
             if status != OK:
                 return status
+            if landing:
+                for c in range(n_state):
+                    y[c] = z[c]
+                clock[CLOCK_TAIL] = 0.0
+                clock[CLOCK_PLANNED] = 0.0
+            else:
+                _owing_tail(y, y_new, z, system)
+                for c in range(n_state):
+                    base[c] = z[c]
+                implicit_set(system, work, slots, law)
+                clock[CLOCK_TAIL] = 0.5 * h
+                clock[CLOCK_PLANNED] = h_next
             pause = step_done(y, system, work, st, smp)
-            factor = 10.0 if e == 0.0 else min(10.0, max(0.2, 0.9 * e ** (
-                ERROR_EXPONENT + 0.75 * CONTROL_BETA) * clock[CLOCK_ERROR] ** CONTROL_BETA))
             if not landing:  # a step cut short to land on a stop says little of the next
                 clock[CLOCK_ERROR] = max(e, 1e-4)
-            if rejected_last:
-                factor = min(factor, 1.0)
             if not landing or h * factor > clock[CLOCK_STEP]:
                 clock[CLOCK_STEP] = h * factor
             retries = 0
@@ -393,6 +469,7 @@ def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, exten
         else:
             st.counters[REJECTED] += 1
             rejected_last = True
+            clock[CLOCK_PLANNED] = 0.0
             if math.isfinite(e):
                 clock[CLOCK_STEP] = h * max(0.2, 0.9 * e ** ERROR_EXPONENT)
             else:

@@ -100,8 +100,8 @@ def _measure_thread(p, pos, tail, head, ended, thread_i, thread_j, rest_length, 
 
     ``tail`` is the damping of the step that ended here, ``ended`` s long (dopri5-rkc's
     Strang splitting calls with ``tail = 0, head = h / 2`` before a step and ``tail = h / 2,
-    head = 0, ended = h`` after it; the semi-implicit stepper with ``tail = ended = h`` after
-    its step). The damping force jumps from 0 to ``beta k v_r`` when a thread snaps taut: a
+    head = 0, ended = h`` after it; imex's with ``tail = h / 2, head = h_next / 2, ended = h``
+    between two steps; the semi-implicit stepper with ``tail = ended = h`` after its step). The damping force jumps from 0 to ``beta k v_r`` when a thread snaps taut: a
     thread slack at the step's start (``start_stretch`` ``s_0 <= 0``) and stretched now
     (``s_1 > 0``) snapped at ``theta = s_0 / (s_0 - s_1)`` of it (linear in between), so its
     tail is ``(1 - theta) ended`` instead of ``tail``: its ``beta k`` is scaled by
