@@ -6,9 +6,10 @@ scaled error, and the runs of very short steps with the contact switches seen ar
 Drives the compiled stepper, pausing after every accepted step from ``--start`` to
 ``--until`` (pauses change nothing; the run has no stop but ``--start``, where a plain run
 lands on every sample time, so it takes other steps than ``tethernet run``), and after
-each reads the step, the error estimate of the step (``Stepper.err``, scaled as the step
-control scales it: ``atol + rtol max(|y|, |y_new|)``) and the contact slots' state from the
-rates' last evaluation. It prints the steps' percentiles, which block of the state (node
+each reads the step, the error estimate of the step (``Stepper.err``, scaled nearly as the
+step control scales it, ``atol + rtol max(|y|, |y_new|)``, with the state after the step for
+the one before it; ``imex``'s ``y`` there still owes the damping's tail) and the contact
+slots' state from the rates' last evaluation. It prints the steps' percentiles, which block of the state (node
 positions, velocities, bristle deflections, energies) and which nodes held the largest scaled
 error, and the runs of consecutive steps shorter than ``--tiny`` (until one reaches ten times
 it): their number, the longest ones, and, over each run with two steps either side, which

@@ -228,9 +228,10 @@ def test_capture_first_contact_energy_and_coulomb(tmp_path):
 
 
 def _drive_capture(until: float, fresh_starts: bool) -> tuple:
-    """The paper's capture to ``until`` through ``drive.advance``, pausing after every
-    accepted step where ``fresh_starts``, and then marking the next step's start as not made
-    (``clock[CLOCK_PLANNED] = 0``), so that every step makes it anew from ``y``."""
+    """The paper's capture to ``until`` through ``drive.advance``, with a stop (no sample) at
+    half of it, pausing after every accepted step where ``fresh_starts``, and then marking the
+    next step's start as not made (``clock[CLOCK_PLANNED] = 0``), so that every step makes it
+    anew from ``y``."""
     model = assemble(load_scenario("capture", {**IMEX, "duration": until}))
     mem, work = buffers.new_memory_and_work(model)
     st, smp, y = buffers.new_stepper(model), buffers.new_samples(model, 1), model.y0.copy()
@@ -239,9 +240,8 @@ def _drive_capture(until: float, fresh_starts: bool) -> tuple:
     refs = tuple(map(reference, (model.system, mem, work, st, smp)))
     implicit = drive.implicit_switch(drive.IMEX)
     drive.advance(True, stop, no_sample, index, y, *refs, *switches, implicit)
-    stop[0] = until
+    stop, no_sample, index = np.array([until / 2, until]), np.zeros(2, bool), np.zeros(1, np.int64)
     while True:
-        index[0] = 0
         st.pause_at[0] = st.counters[layout.ACCEPTED] + 1 if fresh_starts else 2 ** 62
         status = drive.advance(False, stop, no_sample, index, y, *refs, *switches, implicit)
         mem.log_count[0] = 0
@@ -252,18 +252,22 @@ def _drive_capture(until: float, fresh_starts: bool) -> tuple:
         assert status in (layout.PAUSED, layout.LOG_FULL), status
 
 
-def test_merged_damping_half_steps_change_nothing_but_the_cost():
+def test_a_merged_step_start_is_the_one_made_anew():
     """A step's start ``D(h/2 + h_next/2) y_new`` made at the end of the step before (the
-    damping's half-steps merged, imex.py) is the one the step would make from ``y`` itself:
-    the capture to 1.9 s (the deployment's snaps, the first impacts, rejected steps) every
-    step made anew gives the same steps, snaps and state, bit for bit, at one more damping
-    call and right-hand side a step."""
+    damping's half-steps merged, imex.py) is the one the step would make from ``y`` itself
+    (:func:`imex.start_step`, the threads' stretch put back for the tail's snaps): the capture
+    to 1.9 s (the deployment's snaps, a stop at 0.95 s, the first impacts, rejected steps and
+    onsets located) every step made anew gives the same steps, snaps and state, bit for bit,
+    at one more right-hand side a step. (What merging changes against the unmerged splitting,
+    another method, is measured in docs/notes.md.)"""
     y_merged, merged = _drive_capture(1.9, False)
     y_fresh, fresh = _drive_capture(1.9, True)
     for counter in (layout.ACCEPTED, layout.REJECTED, layout.ONSET_RETRIES,
                     layout.THREAD_SNAPS):
         assert fresh[counter] == merged[counter]
-    assert merged[layout.REJECTED] > 0 and merged[layout.THREAD_SNAPS] > 0
+    assert min(merged[layout.REJECTED], merged[layout.THREAD_SNAPS],
+               merged[layout.ONSET_RETRIES]) > 0
     np.testing.assert_array_equal(y_fresh, y_merged)
     extra = fresh[layout.RHS_EVALUATIONS] - merged[layout.RHS_EVALUATIONS]
-    assert extra == fresh[layout.ACCEPTED] - 1  # all but the first step's start, made anyway
+    # all but the starts made anyway: the first step's and the one after the stop
+    assert extra == fresh[layout.ACCEPTED] - 2

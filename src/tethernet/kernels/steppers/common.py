@@ -46,13 +46,14 @@ class Stepper(NamedTuple):
     err: np.ndarray        # (n,) error estimate
     atol: np.ndarray       # (n,) per-component absolute tolerance
     settings: Settings
-    clock: np.ndarray      # (4,) layout.CLOCK_*
+    clock: np.ndarray      # (6,) layout.CLOCK_*
     counters: np.ndarray   # (COUNTER_COUNT,) int64, layout.ACCEPTED..
     pause_at: np.ndarray   # (1,) int64: return PAUSED once counters[ACCEPTED] reaches it
     fail: np.ndarray       # (4,) layout.FAIL_*
     taut: np.ndarray       # (P,) int8: 1 where the thread was taut (T > 0) after the last step
     # the damping sub-flow of dopri5-rkc and semi-implicit (rkc.py); empty otherwise
-    base: np.ndarray       # (n,) the state after the first damping half-step (dopri5-rkc)
+    base: np.ndarray       # (n,) the step's start after the damping's half-step (dopri5-rkc,
+    #                        imex: after the merged half-steps)
     damp: Damping
     # imex's implicit set (imex.py: implicit_set); empty for the other methods
     implicit_slots: np.ndarray  # (S + 1,) int64: the count, then the contact slots

@@ -115,7 +115,11 @@ def advance(begin, stop_time, stop_is_sample, stop_index, y, system, mem, work, 
     ``PAUSED`` or a negative failure). ``begin``: first :func:`start` the integration at
     ``y`` (the first call of a run). ``system`` to ``smp``: references to the state tuples
     (``refs.reference``). ``fixed``, ``split``, ``parallel``, ``extended``, ``shaped`` and
-    ``implicit``: the method's compile-time switches (module docstring).
+    ``implicit``: the method's compile-time switches (module docstring). Between two calls
+    the state and the memory are the stepper's: ``imex`` keeps the next step's start made from
+    them (``Stepper.base``, ``k[0]``, ``clock[CLOCK_PLANNED]``), and between stops its ``y``
+    still owes the damping's tail (``clock[CLOCK_TAIL]``); code that changes them in between
+    sets ``clock[CLOCK_PLANNED] = 0`` so that the next step makes its start anew.
 
     The one entry of the compiled steppers (numba compiles a kernel again into every kernel
     that calls it, docs/notes.md, "Compile time")."""

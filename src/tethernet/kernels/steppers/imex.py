@@ -476,7 +476,7 @@ def integrate_imex(target, y, system, mem, work, st, smp, split, parallel, exten
                 clock[CLOCK_STEP] = 0.25 * h
             if clock[CLOCK_STEP] < min_step:
                 st.fail[FAIL_TIME] = t
-                st.fail[FAIL_WHERE] = largest_error_node(err, y, y_new, st.atol, rtol, n)
+                st.fail[FAIL_WHERE] = largest_error_node(err, base, y_new, st.atol, rtol, n)
                 st.fail[FAIL_OTHER] = -1
                 st.fail[FAIL_VALUE] = clock[CLOCK_STEP]
                 return NOT_FINITE if not math.isfinite(e) else STEP_COLLAPSE
